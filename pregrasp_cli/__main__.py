@@ -1,0 +1,3 @@
+from pregrasp_cli.cli import main
+
+main()

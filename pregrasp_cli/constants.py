@@ -1,0 +1,43 @@
+"""Tolerances, defaults and bundled paths, kept in one place (as trimesh/constants.py)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+#: Root of a source checkout (editable install). Bundled objects, scenes and
+#: templates live beside the package there.
+REPO_ROOT = Path(__file__).resolve().parent.parent
+BUNDLED_OBJECTS = REPO_ROOT / "objects"
+BUNDLED_SCENES = REPO_ROOT / "scenes"
+BUNDLED_TEMPLATES = REPO_ROOT / "templates"
+DEFAULT_SCENE = BUNDLED_SCENES / "table.yaml"
+
+#: Plan JSON contract (conventions.md).
+PLAN_SCHEMA = "pregrasp.plan"
+PLAN_SCHEMA_VERSION = 1
+UNITS = {"length": "m", "angle": "rad", "mass": "kg", "time": "s"}
+GRAVITY = (0.0, 0.0, -9.81)
+
+#: Contact and reachability tolerances (method.md Part C, items 2 and 3).
+CONTACT_DISTANCE = 0.002  # m: a link closer than this touches
+CONTACT_QUERY_DISTANCE = 0.003  # m: getClosestPoints search radius for contacts
+MAX_PENETRATION = 0.002  # m: deeper than this is a collision
+IK_POSITION_TOLERANCE = 0.005  # m
+IK_ORIENTATION_TOLERANCE = 0.0523598776  # rad (3 deg)
+APPROACH_STEP = 0.002  # m
+
+#: Meshes whose largest extent exceeds this (in metres) are taken to be in millimetres.
+MAX_OBJECT_EXTENT = 5.0
+
+
+def user_data_dir() -> Path:
+    """Per-user data directory (``$XDG_DATA_HOME/pregrasp``), never inside site-packages."""
+    base = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
+    return Path(base) / "pregrasp"
+
+
+def user_cache_dir() -> Path:
+    """Per-user cache directory (``$XDG_CACHE_HOME/pregrasp``) for convex decompositions etc."""
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "pregrasp"

@@ -1,0 +1,144 @@
+"""What every phase knows about one trial, and the plan envelope built from it.
+
+A *trial* is one object at one initial pose on one scene with one hand. :class:`Trial` holds the
+loaded inputs; :func:`envelope` turns it into the conventions.md envelope, and :func:`trial_from_plan`
+rebuilds it from a plan file alone (the plan carries the whole scene and the object's mesh path,
+hash, mass and pose), so that the next phase, or anyone replaying, needs nothing else.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from pregrasp_cli import assets, hands
+from pregrasp_cli.errors import InputError
+from pregrasp_cli.model import HandSpec, Pose, Scene
+from pregrasp_cli.planio import input_ref
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One object, one initial pose (None until a pose is chosen), one scene, one hand."""
+
+    scene: Scene
+    scene_path: str | None
+    hand: HandSpec
+    hand_ref: str  # the name or path the hand was loaded from
+    robot_urdf: str
+    obj: assets.LoadedObject
+    pose_initial: Pose | None
+    pose_index: int | None
+    seed: int
+
+    def with_pose(self, pose: Pose, index: int | None = None) -> Trial:
+        return dataclasses.replace(self, pose_initial=pose, pose_index=index)
+
+
+def make_trial(
+    obj: assets.LoadedObject,
+    scene: Scene,
+    *,
+    scene_path: str | Path | None = None,
+    hand: str | None = None,
+    seed: int = 0,
+    pose: Pose | None = None,
+    pose_index: int | None = None,
+) -> Trial:
+    """A Trial for ``obj`` on ``scene``; ``hand`` overrides the scene's hand (a name or a spec path)."""
+    hand_ref = hand or scene.robot.hand
+    spec = hands.load_hand(hand_ref)
+    urdf = hands.robot_urdf(spec, scene.robot.arm)
+    return Trial(
+        scene=scene,
+        scene_path=None if scene_path is None else str(Path(scene_path).resolve()),
+        hand=spec,
+        hand_ref=hand_ref,
+        robot_urdf=str(urdf),
+        obj=obj,
+        pose_initial=pose,
+        pose_index=pose_index,
+        seed=int(seed),
+    )
+
+
+def table_pose(scene: Scene) -> Pose:
+    """Pose of the table box's centre in the world (its top is at ``table.height``)."""
+    t = scene.table
+    return Pose((t.center[0], t.center[1], t.height - t.size[2] / 2.0))
+
+
+def envelope_sections(trial: Trial) -> dict[str, Any]:
+    """The ``inputs``, ``robot``, ``environment``, ``object`` and ``scene`` sections of a plan."""
+    scene, spec = trial.scene, trial.obj.spec
+    friction = spec.friction if spec.friction is not None else scene.friction.hand_object
+    return {
+        "inputs": {
+            "mesh": input_ref(spec.mesh, spec.sha256),
+            "scene": input_ref(trial.scene_path),
+        },
+        "robot": {
+            "urdf": trial.robot_urdf,
+            "arm": scene.robot.arm,
+            "hand": trial.hand.name,
+            "hand_ref": trial.hand_ref,
+            "base_pose": scene.robot.base_pose.to_dict(),
+            "flange_link": scene.robot.flange_link,
+        },
+        "environment": {
+            "gravity": list(scene.gravity),
+            "table": {"pose": table_pose(scene).to_dict(), "size": list(scene.table.size)},
+            "friction": {
+                "hand_object": scene.friction.hand_object,
+                "object_table": scene.friction.object_table,
+            },
+        },
+        "object": {
+            "name": spec.name,
+            "mesh": spec.mesh,
+            "sha256": spec.sha256,
+            "mass": spec.mass,
+            "friction": friction,
+            "category_label": spec.category,
+            "pose_initial": None if trial.pose_initial is None else trial.pose_initial.to_dict(),
+            "pose_index": trial.pose_index,
+        },
+        "scene": scene.to_dict(),
+    }
+
+
+def trial_from_plan(plan: dict[str, Any], source: str) -> Trial:
+    """Rebuild the Trial of a plan from the plan alone (mesh file checked against its sha256)."""
+    try:
+        scene = Scene.from_dict(plan["scene"], file=source, where="scene")
+        obj_section = plan["object"]
+        mesh_path = obj_section["mesh"]
+        robot = plan["robot"]
+    except KeyError as exc:
+        raise InputError("missing required field", file=source, field=str(exc.args[0])) from None
+    obj = assets.load_object(mesh_path, mass=obj_section.get("mass"))
+    if obj_section.get("sha256") and obj.spec.sha256 != obj_section["sha256"]:
+        raise InputError(
+            f"mesh {mesh_path} has changed since the plan was written (sha256 differs)",
+            file=source,
+            field="object.sha256",
+        )
+    pose = obj_section.get("pose_initial")
+    return make_trial(
+        obj,
+        scene,
+        scene_path=(plan.get("inputs", {}).get("scene") or {}).get("path"),
+        hand=robot.get("hand_ref") or robot.get("hand"),
+        seed=int(plan.get("seed", 0)),
+        pose=None if pose is None else Pose.from_dict(pose, file=source, where="object.pose_initial"),
+        pose_index=obj_section.get("pose_index"),
+    )
+
+
+def open_world(trial: Trial):
+    """A kinematic-planning World for ``trial``'s scene and hand (arm + hand URDF); the caller closes it."""
+    from pregrasp_cli.sim import World  # the pybullet boundary, imported only when a World is needed
+
+    return World(trial.scene, trial.hand, robot_urdf=trial.robot_urdf)

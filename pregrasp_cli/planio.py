@@ -1,0 +1,189 @@
+"""Plan JSON files: the envelope of conventions.md, schema versions, atomic writes, ``-``.
+
+A plan is a plain ``dict`` that follows the envelope; phases add their own section
+(``classify``, ``adapt``, ``slide``, ``grasp``, ``trajectory``). Files are written with sorted
+keys and ``allow_nan=False`` through a temporary file and a rename, so that a reader never sees
+half a plan and an interrupted run leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+import tempfile
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+from pregrasp_cli import __version__
+from pregrasp_cli.constants import PLAN_SCHEMA, PLAN_SCHEMA_VERSION, UNITS
+from pregrasp_cli.errors import InputError, SchemaError
+
+PHASES = ("classify", "adapt", "slide", "grasp", "plan")
+SECTIONS = ("classify", "adapt", "slide", "grasp", "trajectory")
+TIMING_KEYS = ("classify", "adapt", "slide", "grasp", "trajectory")
+
+#: Migrations from version N to N + 1, keyed by N. Each takes and returns a plan dict.
+MIGRATIONS: dict[int, Callable[[dict], dict]] = {}
+
+
+def sha256_file(path: str | Path) -> str:
+    """Hex sha256 of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def sha256_text(text: str) -> str:
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def input_ref(path: str | Path | None, sha256: str | None = None) -> dict[str, Any] | None:
+    """``{"path", "sha256"}`` for one input file (hashing it unless given)."""
+    if path is None:
+        return None
+    path = str(path)
+    if sha256 is None and path != "-" and os.path.isfile(path):
+        sha256 = sha256_file(path)
+    return {"path": path, "sha256": sha256}
+
+
+def new_plan(
+    phase: str,
+    *,
+    seed: int,
+    inputs: dict[str, Any],
+    robot: dict[str, Any],
+    environment: dict[str, Any],
+    obj: dict[str, Any],
+) -> dict[str, Any]:
+    """A fresh plan envelope (conventions.md); ``result`` starts as not yet successful."""
+    if phase not in PHASES:
+        raise ValueError(f"unknown phase {phase!r}")
+    return {
+        "schema": PLAN_SCHEMA,
+        "schema_version": PLAN_SCHEMA_VERSION,
+        "phase": phase,
+        "generator": f"pregrasp {__version__}",
+        "seed": int(seed),
+        "units": dict(UNITS),
+        "inputs": inputs,
+        "robot": robot,
+        "environment": environment,
+        "object": obj,
+        "timings": {},
+        "result": {"success": False, "reason": "not run"},
+    }
+
+
+def advance(plan: dict[str, Any], phase: str) -> dict[str, Any]:
+    """A copy of ``plan`` relabelled as the output of ``phase`` (sections of earlier phases kept)."""
+    out = json.loads(json.dumps(plan))
+    out["phase"] = phase
+    out["generator"] = f"pregrasp {__version__}"
+    return out
+
+
+def dumps(plan: dict[str, Any]) -> str:
+    """Canonical JSON text: sorted keys, no NaN, two-space indent, trailing newline."""
+    try:
+        return json.dumps(plan, sort_keys=True, allow_nan=False, indent=2) + "\n"
+    except ValueError as exc:  # NaN or inf slipped in: a bug upstream, never write it
+        raise InputError(f"plan holds a value JSON cannot represent ({exc})", field="plan") from None
+
+
+def write_text_atomic(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` via a temporary file in the same folder and ``os.replace``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual permissions
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def write_plan(plan: dict[str, Any], path: str | Path) -> None:
+    """Write one plan to ``path`` atomically, or to stdout for ``-``."""
+    text = dumps(plan)
+    if str(path) == "-":
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    else:
+        write_text_atomic(path, text)
+
+
+def write_plans_stdout(plans: Iterable[dict[str, Any]]) -> None:
+    """Several plans to stdout as JSON Lines (one compact object per line)."""
+    for plan in plans:
+        sys.stdout.write(json.dumps(plan, sort_keys=True, allow_nan=False) + "\n")
+    sys.stdout.flush()
+
+
+def check_plan(data: Any, source: str, *, phases: Iterable[str] | None = None) -> dict[str, Any]:
+    """Validate the envelope, refuse newer versions, migrate older ones; return the plan."""
+    if not isinstance(data, dict):
+        raise InputError("expected a JSON object", file=source)
+    if data.get("schema") != PLAN_SCHEMA:
+        raise SchemaError(f"not a pregrasp plan (expected {PLAN_SCHEMA!r})", file=source, field="schema")
+    version = data.get("schema_version")
+    if not isinstance(version, int) or isinstance(version, bool):
+        raise SchemaError("expected an integer", file=source, field="schema_version")
+    if version > PLAN_SCHEMA_VERSION:
+        raise SchemaError(
+            f"written by a newer pregrasp (schema version {version}, this one reads up to "
+            f"{PLAN_SCHEMA_VERSION}); upgrade pregrasp",
+            file=source,
+            field="schema_version",
+        )
+    while version < PLAN_SCHEMA_VERSION:
+        if version not in MIGRATIONS:
+            raise SchemaError(f"no migration from schema version {version}", file=source, field="schema_version")
+        data = MIGRATIONS[version](data)
+        version += 1
+        data["schema_version"] = version
+    for key in ("phase", "seed", "object", "environment", "robot"):
+        if key not in data:
+            raise InputError("missing required field", file=source, field=key)
+    if phases is not None and data["phase"] not in tuple(phases):
+        raise InputError(
+            f"is {data['phase']!r}, expected one of {', '.join(phases)}", file=source, field="phase"
+        )
+    return data
+
+
+def read_plan(path: str | Path, *, phases: Iterable[str] | None = None) -> dict[str, Any]:
+    """Read one plan from a file or ``-`` (stdin); a clear InputError names file and field."""
+    source = "<stdin>" if str(path) == "-" else str(path)
+    try:
+        text = sys.stdin.read() if str(path) == "-" else Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError("no such file", file=source) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read ({exc.__class__.__name__})", file=source) from None
+    if not text.strip():
+        raise InputError("empty input, expected a plan JSON object", file=source)
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})", file=source) from None
+    return check_plan(data, source, phases=phases)

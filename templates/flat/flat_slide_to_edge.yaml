@@ -1,0 +1,23 @@
+kind: manipulation
+name: flat_slide_to_edge
+category: flat
+action: slide
+constraints:
+  min_contact_fraction: 0.95
+  max_joint_step: 0.1
+  step_length: 0.01
+  step_angle: 0.0872664626
+  max_targets: 50
+final_region:
+  polygon:
+  - [0.08, -0.6]
+  - [0.24, -0.6]
+  - [0.24, 0.2]
+  - [0.08, 0.2]
+  frame_id: robot
+  overhang: [0.3, 0.45]
+grasp_types: [edge_pinch, prismatic_2_finger_pinch, lateral_pinch]
+source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
+description: 'Slide the flat object to the table''s near edge until 30-45% of its extent across the edge
+  sticks out: enough to pinch the overhang, little enough that its centre of mass stays over the table.
+  The polygon straddles the near edge; the slide phase clips it to the table.'

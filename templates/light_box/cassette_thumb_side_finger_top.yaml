@@ -1,0 +1,26 @@
+kind: preshape
+name: cassette_thumb_side_finger_top
+category: light_box
+hand: five-finger
+joints:
+  names: [rh_WRJ2, rh_WRJ1, rh_FFJ4, rh_FFJ3, rh_FFJ2, rh_FFJ1, rh_MFJ4, rh_MFJ3, rh_MFJ2, rh_MFJ1, rh_RFJ4,
+    rh_RFJ3, rh_RFJ2, rh_RFJ1, rh_LFJ5, rh_LFJ4, rh_LFJ3, rh_LFJ2, rh_LFJ1, rh_THJ5, rh_THJ4, rh_THJ3,
+    rh_THJ2, rh_THJ1]
+  positions: [0.0, 0.0, 0.0, 0.5, 0.4, 0.4, 0.0, 0.5, 0.4, 0.4, 0.0, 1.3, 1.3, 1.3, 0.2, 0.0, 1.3, 1.3,
+    1.3, 0.2, 1.1, 0.0, 0.0, 0.4]
+start_poses:
+- surface_point: [0.035, 0.0, 0.0085]
+  offset: [0.0, 0.0, 0.04]
+  example_dims: [0.11, 0.07, 0.017]
+  roll_axis: [0.0, 0.0, -1.0]
+  yaw_axis: [-1.0, 0.0, 0.0]
+constraints:
+  min_finger_contacts: 2
+  collision_free_arm: true
+  max_contact_force: 10.0
+grasp_types: [prismatic_2_finger_pinch, prismatic_3_finger_pinch]
+manipulations: [light_box_slide_to_reach]
+example_object: cassette_tape
+source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
+description: 'Fingertips on top near the +x edge and the thumb against the +x side: a partial pinch that
+  keeps contact when the slide changes direction and closes into a prismatic pinch.'
