@@ -32,6 +32,7 @@ from pregrasp_cli import constants
 from pregrasp_cli.errors import InputError
 from pregrasp_cli.geometry import matrix_to_pose, yaw_transform
 from pregrasp_cli.model import ObjectSpec, Pose, Scene
+from pregrasp_cli.planio import sha256_file
 
 #: File name endings read as meshes (conventions.md); matched case-insensitively.
 MESH_EXTENSIONS = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
@@ -131,14 +132,6 @@ def _quiet_trimesh() -> Iterator[None]:
     finally:
         logger.propagate = propagate
         logger.removeHandler(handler)
-
-
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def read_yaml(path: str | Path, *, what: str = "file") -> Any:
@@ -289,7 +282,7 @@ def load_object(path: str | Path, *, mass: float | None = None) -> LoadedObject:
         name=path.stem,
         mesh=str(path.resolve()),
         mass=mass,
-        sha256=_sha256(path),
+        sha256=sha256_file(path),
         friction=friction,
         category=category,
         units=units,
