@@ -343,6 +343,73 @@ def templates_validate(ctx: click.Context, paths: tuple[Path, ...]) -> None:
     get_console().print(f"{len(entries)} entries valid ({detail})")
 
 
+# --------------------------------------------------------------------------------------------
+# adapt: phase 2 of the method (pregrasp_cli.phases.adapt)
+# --------------------------------------------------------------------------------------------
+
+
+@cli.command("adapt")
+@click.argument("plan_path", metavar="CLASSIFY.json|-")
+@click.option("--scene", "scene_path", type=click.Path(dir_okay=False), default=None,
+              help="Scene YAML replacing the plan's scene.")
+@click.option("--pose", default=None, help="Initial object pose x,y,yaw (m, m, rad) on the table.")
+@click.option("--pose-index", type=int, default=None, help="Take the K-th seeded reachable placement of the scene.")
+@click.option("--top-k", type=int, default=4, show_default=True, help="Candidates adapted fully after the ranking.")
+@click.option("--qp-threshold", type=float, default=0.6, show_default=True,
+              help="Pass mark as a fraction of the maximum Qp.")
+@click.option("--db", "db_path", type=click.Path(dir_okay=False), default=None, help="Template database file.")
+@click.option("-o", "--output", default="-", show_default=True, help="Output plan file, or - for stdout.")
+def adapt_command(plan_path, scene_path, pose, pose_index, top_k, qp_threshold, db_path, output) -> None:
+    """Starting poses, finger adaptation and Qp for a classified object (writes phase `adapt`)."""
+    from pregrasp_cli.errors import NoFeasiblePlan
+    from pregrasp_cli.phases.adapt import AdaptConfig, adapt_plan
+    from pregrasp_cli.planio import read_plan, write_plan
+    from pregrasp_cli.qp import QpWeights
+    from pregrasp_cli.store import TemplateStore
+
+    if pose is not None and pose_index is not None:
+        raise click.UsageError("give --pose or --pose-index, not both")
+    config = AdaptConfig(top_k=top_k, weights=QpWeights(threshold_fraction=qp_threshold))
+    source = "<stdin>" if plan_path == "-" else plan_path
+    plan = read_plan(plan_path, phases=("classify", "adapt", "plan"))
+    with TemplateStore.open(db_path) as store:
+        out = adapt_plan(plan, source, store, scene_path=scene_path, pose=pose, pose_index=pose_index, config=config)
+    write_plan(out, output)
+    n = out["adapt"]["counts"]
+    get_console().print(f"adapt: {n['candidates']} candidates, {n['reachable']} reachable, {n['adapted']} adapted, "
+                        f"{n['passed']} passed")
+    if not out["result"]["success"]:
+        raise NoFeasiblePlan(out["result"]["reason"], file=None if output == "-" else output)
+
+
+# --------------------------------------------------------------------------------------------
+# slide: phase 3 (pregrasp_cli.phases.slide)
+# --------------------------------------------------------------------------------------------
+
+
+@cli.command("slide")
+@click.argument("plan_path", metavar="ADAPT.json|-", type=click.Path(path_type=Path, allow_dash=True))
+@click.option("-o", "--output", default="-", show_default=True, help="Output plan file, or - for stdout.")
+@click.option("--db", "db_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Template database file (default: $PREGRASP_DB, else created from the shipped templates).")
+def slide_cmd(plan_path, output, db_path) -> None:
+    """Slide the object into its final region F (reads an adapt plan, writes phase `slide`)."""
+    from pregrasp_cli import planio
+    from pregrasp_cli.phases.context import open_world, trial_from_plan
+    from pregrasp_cli.phases.slide import slide_plan
+    from pregrasp_cli.store import TemplateStore
+
+    source = "<stdin>" if str(plan_path) == "-" else str(plan_path)
+    plan = planio.read_plan(plan_path, phases=("adapt",))
+    trial = trial_from_plan(plan, source)
+    with TemplateStore.open(db_path) as store, open_world(trial) as world, open_world(trial) as physics:
+        out = slide_plan(plan, world, physics, store, source=source)
+    planio.write_plan(out, output)
+    s = out["slide"]
+    get_console().print(f"slide: {out['result']['reason']} (contact {s['contact_fraction']:.0%}, "
+                        f"{len(s['trials'])} targets)", markup=False)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point of the ``pregrasp`` console script."""
     args = sys.argv[1:] if argv is None else argv

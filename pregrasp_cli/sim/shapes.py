@@ -32,7 +32,10 @@ log = logging.getLogger(__name__)
 
 #: Parameters of ``pybullet.vhacd``; part of the cache key, so changing them invalidates the cache.
 VHACD_PARAMS = {"resolution": 100000, "concavity": 0.0025, "maxNumVerticesPerCH": 64, "minVolumePerCH": 0.0001}
-VHACD_TIMEOUT = 300.0  # s
+VHACD_TIMEOUT = 60.0  # s; a failure is cached, so no later trial waits again
+#: Meshes thinner than this (smallest extent, m) get their convex hull: vhacd's voxel grid cannot
+#: resolve them (it stalls on a 1.2 mm CD), and a fingertip cannot feel their holes anyway.
+THIN_EXTENT = 0.005
 #: A mesh whose volume is within this fraction of its convex hull's counts as convex.
 CONVEX_TOLERANCE = 0.01
 
@@ -163,10 +166,15 @@ def convex_decomposition(mesh: trimesh.Trimesh, *, cache_dir: Path | None = None
     The file is ``<cache_dir>/<geometry_hash>.obj`` and is computed only if it is missing.
     Returns None if ``pybullet.vhacd`` failed (the caller then falls back to one convex hull).
     """
+    if float(np.min(mesh.extents)) < THIN_EXTENT:
+        return None
     folder = Path(cache_dir) if cache_dir is not None else vhacd_cache_dir()
     target = folder / f"{geometry_hash(mesh)}.obj"
+    failed = target.with_suffix(".failed")
     if target.is_file() and target.stat().st_size > 0:
         return target
+    if failed.is_file():
+        return None
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=folder, prefix=".vhacd-") as tmp:
         src = Path(tmp) / "in.obj"
@@ -181,12 +189,23 @@ def convex_decomposition(mesh: trimesh.Trimesh, *, cache_dir: Path | None = None
                                   stderr=subprocess.DEVNULL, timeout=VHACD_TIMEOUT, check=False)
         except (OSError, subprocess.TimeoutExpired) as exc:
             log.warning("vhacd failed (%s); using the convex hull", exc)
+            _mark_failed(failed, str(exc))
             return None
         if proc.returncode != 0 or not out.is_file() or "\nv " not in "\n" + out.read_text()[:4096]:
             log.warning("vhacd exited with %s; using the convex hull", proc.returncode)
+            _mark_failed(failed, f"exit code {proc.returncode}")
             return None
         os.replace(out, target)  # atomic within one file system
     return target
+
+
+def _mark_failed(path: Path, why: str) -> None:
+    """Remember that vhacd failed on this geometry (atomic, best effort)."""
+    with contextlib.suppress(OSError):
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".failed-")
+        with os.fdopen(fd, "w") as fh:
+            fh.write(why + "\n")
+        os.replace(tmp, path)
 
 
 def count_hulls(obj_path: Path) -> int:

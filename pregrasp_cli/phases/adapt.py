@@ -1,0 +1,437 @@
+"""Phase ``adapt`` (method.md A4 step 2, A3, A5, A6): starting poses, finger adaptation, Qp.
+
+Flow for one trial (object at ``pose_initial``, category from the classify section):
+
+1. **Starting poses (2a, A3).** For every preshape of the category made for the trial's hand and
+   every one of its start-pose specs, the 27 retargeted poses of :func:`geometry.start_poses_world`
+   in the canonical frame of the object (shoulder in +x/+y). The hand frame H of the pose is
+   turned into the palm link by ``geometry.palm_rotation_in_hand(approach_axis, finger_axis)``;
+   the point H stands on is the hand reference point of :func:`adapt_fingers.hand_reference`
+   (centroid of the preshape's active fingertips, palm frame). ``start_pose`` in the output is
+   the pose of the palm link.
+2. **Reachability.** Arm IK for the palm pose from :data:`poses.ARM_READY` (hand in the preshape),
+   verified by forward kinematics (5 mm / 3 deg) and the joint limits, then a collision query
+   against table, object and the robot itself. Failures stay in the output with their reason.
+3. **Ranking.** Reachable, collision-free candidates get a cheap pre-score: Qp with the contact
+   flags *estimated* (a fingertip counts when its distance to the object exceeds the hand's
+   smallest distance by at most :data:`REACH_ESTIMATE`) and the true region and comfort terms.
+   Only the best ``top_k`` (default 4) by pre-score are adapted fully; the rest keep
+   ``adapted: false`` with the reason ``not among the top K``.
+4. **Adaptation (2b, A5).** Hand in the preshape at the start pose, approach along the palm's
+   approach axis until contact (:func:`adapt_fingers.approach`), per-finger IK onto the mesh
+   (:func:`adapt_fingers.adapt_fingers`), contacts checked against the mesh, then Qp.
+5. **2c.** When no candidate passes, each of the ``top_k`` best adapted candidates is relocated
+   (:func:`adapt_fingers.relocate`) and the new starting pose runs through steps 2 and 4 again,
+   up to ``rounds_2c`` times (default 1). Those candidates have ``origin: "2c"`` and name their parent.
+
+Qp (``pregrasp_cli.qp``): b_i = any link of finger i touches; size(F) = the largest size over
+the manipulations M_t = O.M ∩ S.M; sat(C_S) = 1 when M_t is not empty, at least
+``min_finger_contacts`` fingers touch, the robot is free of collision (if ``collision_free_arm``)
+and the force needed to slide, ``mu_object_table * m * g`` shared equally by the touching fingers,
+is at most ``max_contact_force`` (one check serves every manipulation of M_t: sliding is the only
+action and C_S does not differ between them). A candidate whose links penetrate the object or the
+table by more than 2 mm never passes.
+
+Candidates are sorted by: adapted first, then Qp (or pre-score) descending, preshape name, spec
+index, rules, origin. The World may be reused across trials: :func:`prepare_world` removes
+objects and resets the joints, and every IK starts from a fixed seed with a random stream keyed
+by the candidate, so the output does not depend on what ran before.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import zlib
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from pregrasp_cli import assets
+from pregrasp_cli.errors import InputError
+from pregrasp_cli.geometry import (canonical_frame, make_transform, matrix_to_pose, palm_rotation_in_hand,
+                                   pose_to_matrix, start_poses_world)
+from pregrasp_cli.model import JointState, Manipulation, Preshape
+from pregrasp_cli.phases import adapt_fingers as af
+from pregrasp_cli.phases.context import Trial, envelope_sections, open_world, trial_from_plan
+from pregrasp_cli.phases.poses import arm_ready, parse_pose, select_pose
+from pregrasp_cli.planio import advance
+from pregrasp_cli.qp import QpWeights, qp, region_size
+from pregrasp_cli.sim import silence_stdout
+
+REACH_ESTIMATE = 0.02  # m a finger is assumed to close by IK, for the pre-score
+HAND_REFERENCE = ("centroid of the preshape's active fingertip centres (tips within 15 mm of the most advanced "
+                  "one along the approach axis), palm frame")
+RANKING = ("pre-score = Qp with contact flags estimated from closest-point distances at the start pose "
+           f"(tip distance - hand distance <= {REACH_ESTIMATE} m), exact region and comfort terms")
+
+
+@dataclass(frozen=True)
+class AdaptConfig:
+    """Knobs of the adapt phase; defaults documented in the module docstring."""
+
+    top_k: int = 4
+    rounds_2c: int = 1
+    weights: QpWeights = field(default_factory=QpWeights)
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.top_k, int) and self.top_k >= 1):
+            raise InputError(f"must be an integer >= 1, got {self.top_k!r}", field="--top-k")
+        if not (isinstance(self.rounds_2c, int) and self.rounds_2c >= 0):
+            raise InputError(f"must be an integer >= 0, got {self.rounds_2c!r}", field="--rounds-2c")
+
+
+@dataclass
+class _Candidate:
+    preshape: Preshape
+    spec_index: int
+    rules: tuple[str, str, str]
+    outside_bbox: bool
+    T_palm: np.ndarray
+    reference: np.ndarray
+    origin: str = "2b"
+    parent: dict | None = None
+    reachable: bool = False
+    collision_free: bool = False
+    adapted: bool = False
+    arm_start: JointState | None = None
+    joints: JointState | None = None
+    contacts: list = field(default_factory=list)
+    qp: dict | None = None
+    prescore: float | None = None
+    reason: str = ""
+    approach: dict | None = None
+    fingers: dict | None = None
+    T_approached: np.ndarray | None = None
+
+    def key(self) -> tuple:
+        return (self.preshape.name, self.spec_index, self.rules, self.origin)
+
+    def sort_key(self) -> tuple:
+        score = self.qp["total"] if self.qp is not None else (self.prescore if self.prescore is not None else -1e9)
+        return (0 if self.adapted else 1 if self.reachable else 2, -round(score, 12), *self.key())
+
+
+def prepare_world(world, trial: Trial) -> None:
+    """Make a (possibly reused) World ready for a trial: no objects, arm at ready, hand at 0."""
+    for body in list(world.objects):
+        world.remove_body(body)
+    world.set_joints({n: 0.0 for n in world.hand_joint_names}, couple=False)
+    world.set_joints(arm_ready(world), couple=False)
+
+
+def _rng_seed(seed: int, *parts) -> int:
+    return zlib.crc32(repr((seed, *parts)).encode()) & 0x7FFFFFFF
+
+
+def _region_sizes(trial: Trial, manipulations: list[Manipulation]) -> dict[str, float]:
+    scene = trial.scene
+    t = scene.table
+    lo = np.array(t.center) - np.array(t.size[:2]) / 2
+    hi = np.array(t.center) + np.array(t.size[:2]) / 2
+    area = float(np.prod(scene.placement.size))
+    T_base = pose_to_matrix(scene.robot.base_pose)
+    out = {}
+    for m in manipulations:
+        poly = np.asarray(m.final_region.polygon, dtype=float)
+        if m.final_region.frame_id == "robot":
+            pts = np.column_stack((poly, np.zeros(len(poly)), np.ones(len(poly)))) @ T_base.T
+            poly = pts[:, :2]
+        out[m.name] = region_size(poly, lo, hi, area)
+    return out
+
+
+class _Run:
+    """The state of one adapt run on one World."""
+
+    def __init__(self, trial: Trial, category: str, store, world, config: AdaptConfig):
+        self.trial, self.world, self.config = trial, world, config
+        self.hand = trial.hand
+        self.category = store.category(category)
+        self.manips = store.manipulations(category)
+        self.region_of = _region_sizes(trial, self.manips)
+        all_pre = store.preshapes(category)
+        self.preshapes = [p for p in all_pre if p.hand == self.hand.name]
+        self.skipped = sorted(p.name for p in all_pre if p.hand != self.hand.name)
+        self.T_object = pose_to_matrix(trial.pose_initial)
+        self.mesh = trial.obj.mesh
+        self.arm_names = world.arm_joint_names
+        self.arm_limits = world.joint_limits(self.arm_names)
+        self.ready = arm_ready(world)
+        self.R_hand_palm = palm_rotation_in_hand(self.hand.approach_axis, self.hand.finger_axis)
+        self.approach_palm = np.asarray(self.hand.approach_axis, dtype=float)
+        fr = trial.scene.friction
+        self.slide_force = fr.object_table * trial.obj.mass * abs(trial.scene.gravity[2])
+        self.body = world.add_object(trial.obj.mesh, trial.obj.mass, self.T_object, name=trial.obj.name,
+                                     friction=trial.obj.spec.friction, mesh_sha256=trial.obj.spec.sha256, visual=False)
+        self.seen_start: dict[tuple, _Candidate] = {}
+        self.seen_adapt: dict[tuple, _Candidate] = {}
+        self.pre_info: dict[str, tuple[np.ndarray, list[str], dict[str, float]]] = {}
+        for p in self.preshapes:
+            world.set_joints(p.joints)
+            ref, active = af.hand_reference(world, p.joints)
+            self.pre_info[p.name] = (ref, active, world.get_joints(world.hand_joint_names).as_map())
+
+    # -- pieces ------------------------------------------------------------------------------
+
+    def region(self, p: Preshape) -> tuple[float, list[str]]:
+        mt = [m.name for m in self.manips if m.name in p.manipulations]
+        return (max((self.region_of[m] for m in mt), default=0.0), mt)
+
+    def sat(self, p: Preshape, n_touch: int, robot_free: bool) -> float:
+        _, mt = self.region(p)
+        c = p.constraints
+        force_ok = n_touch > 0 and self.slide_force / n_touch <= c.max_contact_force
+        return float(bool(mt) and n_touch >= c.min_finger_contacts and (robot_free or not c.collision_free_arm)
+                     and force_ok)
+
+    def rate(self, p: Preshape, flags: list[bool], q_arm, robot_free: bool) -> dict[str, Any]:
+        return qp(flags, self.region(p)[0], self.sat(p, int(sum(flags)), robot_free), q_arm, self.arm_limits,
+                  self.config.weights)
+
+    def candidates(self, canonical) -> list[_Candidate]:
+        out = []
+        for p in self.preshapes:
+            ref = self.pre_info[p.name][0]
+            for k, spec in enumerate(p.start_poses):
+                for rp in start_poses_world(spec, canonical):
+                    R = rp.T_world_hand[:3, :3] @ self.R_hand_palm
+                    T = make_transform((0, 0, 0))
+                    T[:3, :3] = R
+                    T[:3, 3] = rp.T_world_hand[:3, 3] - R @ ref
+                    out.append(_Candidate(p, k, tuple(rp.rules), bool(rp.outside_bbox), T, rp.T_world_hand[:3, 3].copy()))
+        return out
+
+    def pose_key(self, c: _Candidate) -> tuple:
+        return (c.preshape.name, tuple(np.round(c.T_palm[:3, :], 9).ravel()))
+
+    def check_start(self, c: _Candidate) -> None:
+        """IK + collision at the start pose; fills reachable, collision_free, arm_start, prescore, reason.
+
+        Retargeting often gives the same pose for several rule triples (small objects, centred
+        points): such duplicates copy the first one's result.
+        """
+        key = self.pose_key(c)
+        first = self.seen_start.get(key)
+        if first is not None:
+            for name in ("reachable", "collision_free", "arm_start", "joints", "prescore", "reason"):
+                setattr(c, name, getattr(first, name))
+            return
+        self.seen_start[key] = c
+        w = self.world
+        hand_q = self.pre_info[c.preshape.name][2]
+        w.set_joints(hand_q, couple=False)
+        w.set_joints(self.ready, couple=False)
+        res = af.place_hand(w, c.T_palm, self.ready, _rng_seed(self.trial.seed, *c.key()))
+        c.arm_start = res.joints
+        c.joints = JointState(self.arm_names + tuple(hand_q), res.joints.positions + tuple(hand_q.values()))
+        if not res.success:
+            c.reason = f"unreachable: {res.reason}"
+            return
+        c.reachable = True
+        hits = w.robot_collisions()
+        if hits:
+            a, b, d = min(hits, key=lambda h: (round(h[2], 5), h[0], h[1]))  # deepest; contact order varies
+            c.reason = f"collides at the start pose: {a} with {b} ({d * 1000:.1f} mm)"
+            return
+        c.collision_free = True
+        d_hand = af.min_distance(w, self.body, 0.3)
+        flags = []
+        for f in self.hand.fingers:
+            d_tip = min((x.distance for x in w.closest_points(w.robot, self.body, 0.3, link_a=f.tip_link)), default=0.3)
+            flags.append(d_tip - max(d_hand, 0.0) <= REACH_ESTIMATE)
+        c.prescore = self.rate(c.preshape, flags, res.joints.positions, True)["total"]
+
+    def adapt(self, c: _Candidate) -> None:
+        """Approach + finger IK + honest contacts + Qp for a reachable, collision-free candidate."""
+        key = self.pose_key(c)
+        first = self.seen_adapt.get(key)
+        if first is not None:
+            for name in ("T_approached", "approach", "fingers", "joints", "contacts", "adapted", "reason"):
+                setattr(c, name, getattr(first, name))
+            c.qp = dict(first.qp)
+            return
+        self.seen_adapt[key] = c
+        w = self.world
+        w.set_joints(self.pre_info[c.preshape.name][2], couple=False)
+        w.set_joints(c.arm_start, couple=False)
+        direction = c.T_palm[:3, :3] @ self.approach_palm
+        offset = float(np.linalg.norm(c.preshape.start_poses[c.spec_index].offset))
+        T, travel, stop = af.approach(w, self.body, c.T_palm, c.arm_start, direction, offset + af.APPROACH_EXTRA,
+                                      _rng_seed(self.trial.seed, *c.key(), "approach"))
+        c.T_approached = T
+        c.approach = {"distance": travel, "stopped_by": stop}
+        c.fingers = af.adapt_fingers(w, self.body, self.mesh, self.T_object)
+        contacts, flag_map = af.honest_contacts(w, self.body, self.mesh, self.T_object)
+        hits = w.robot_collisions()
+        obj_name = w.link_name(self.body, -1)
+        hand_links = {n for f in self.hand.fingers for n in af.finger_links(w, f)} | {self.hand.palm_link}
+        deep = sorted((a, b) for a, b, _ in hits if a in hand_links and b in (obj_name, "table"))
+        state = w.get_joints()
+        c.joints = state
+        c.contacts = contacts
+        c.adapted = True
+        flags = [flag_map[f.name] for f in self.hand.fingers]
+        c.qp = self.rate(c.preshape, flags, [state.as_map()[n] for n in self.arm_names], not hits)
+        if deep:
+            c.qp["passed"] = False
+            c.reason = f"{deep[0][0]} penetrates {deep[0][1]} by more than 2 mm"
+        elif not c.qp["passed"]:
+            c.reason = f"Qp {c.qp['total']:.3f} below the threshold {c.qp['threshold']:.3f}"
+        else:
+            c.reason = ""
+
+    def relocated(self, c: _Candidate) -> _Candidate:
+        """A 2c candidate from an adapted one."""
+        w = self.world
+        ref, active, hand_q = self.pre_info[c.preshape.name]
+        w.set_joints(hand_q, couple=False)
+        w.set_joints(JointState(self.arm_names, tuple(c.joints.as_map()[n] for n in self.arm_names)), couple=False)
+        offset = float(np.linalg.norm(c.preshape.start_poses[c.spec_index].offset))
+        T_new = af.relocate(w, self.mesh, self.T_object, w.link_pose(self.hand.palm_link), active, min(offset, 0.02))
+        parent = {"preshape": c.preshape.name, "spec_index": c.spec_index, "rules": list(c.rules), "origin": c.origin}
+        return _Candidate(c.preshape, c.spec_index, c.rules, c.outside_bbox, T_new, (T_new @ np.r_[ref, 1.0])[:3],
+                          origin="2c" if c.origin == "2b" else c.origin + "+2c", parent=parent)
+
+
+def _candidate_dict(c: _Candidate, palm_link: str) -> dict[str, Any]:
+    return {
+        "preshape": c.preshape.name,
+        "origin": c.origin,
+        "parent": c.parent,
+        "retarget": {"spec_index": c.spec_index, "rules": list(c.rules), "outside_bbox": c.outside_bbox},
+        "start_pose": matrix_to_pose(c.T_palm).to_dict(),
+        "start_pose_link": palm_link,
+        "reference_point": [float(v) for v in c.reference],
+        "reachable": c.reachable,
+        "collision_free": c.collision_free,
+        "adapted": c.adapted,
+        "prescore": c.prescore,
+        "approach": c.approach,
+        "fingers": c.fingers,
+        "joints": None if c.joints is None else c.joints.to_dict(),
+        "contacts": [x.to_dict() for x in c.contacts],
+        "qp": c.qp,
+        "reason": c.reason,
+    }
+
+
+def run_adapt(trial: Trial, category: str, store, world, config: AdaptConfig | None = None) -> dict[str, Any]:
+    """The ``adapt`` section for ``trial`` (which must have a pose) of category ``category``.
+
+    ``world`` is a World of the trial's scene and hand (:func:`context.open_world`); it is
+    prepared here (:func:`prepare_world`) and left holding the object.
+    """
+    config = config or AdaptConfig()
+    if trial.pose_initial is None:
+        raise InputError("the trial has no initial pose", field="object.pose_initial")
+    prepare_world(world, trial)
+    with silence_stdout():
+        run = _Run(trial, category, store, world, config)
+        shoulder = world.link_pose(trial.scene.robot.shoulder_link)[:3, 3]
+        canonical = canonical_frame(run.T_object, run.mesh.vertices, shoulder)
+        cands = run.candidates(canonical)
+        for c in cands:
+            run.check_start(c)
+        adapted = _adapt_top(run, cands)
+        rounds = 0
+        new_count = 0
+        while rounds < config.rounds_2c and adapted and not any(c.qp["passed"] for c in adapted):
+            rounds += 1
+            parents = sorted(adapted, key=_Candidate.sort_key)[: config.top_k]
+            fresh = [run.relocated(c) for c in parents]
+            for c in fresh:
+                run.check_start(c)
+            new_count += len(fresh)
+            cands += fresh
+            adapted = _adapt_top(run, fresh)
+    cands.sort(key=_Candidate.sort_key)
+    passed = [i for i, c in enumerate(cands) if c.qp is not None and c.qp["passed"]]
+    weights = config.weights
+    n, m = len(trial.hand.fingers), len(run.arm_names)
+    return {
+        "category": category,
+        "pose_initial": trial.pose_initial.to_dict(),
+        "preshapes": [p.name for p in run.preshapes],
+        "preshapes_skipped_other_hand": run.skipped,
+        "hand_reference": HAND_REFERENCE,
+        "ranking": RANKING,
+        "top_k": config.top_k,
+        "qp": {"weights": weights.resolved(n, m), "maximum": weights.maximum(n, m), "threshold": weights.threshold(n, m),
+               "threshold_fraction": weights.threshold_fraction},
+        "branch_2c": {"used": rounds > 0, "rounds": rounds, "new_candidates": new_count},
+        "counts": {
+            "candidates": len(cands),
+            "reachable": sum(c.reachable for c in cands),
+            "collision_free": sum(c.collision_free for c in cands),
+            "adapted": sum(c.adapted for c in cands),
+            "passed": len(passed),
+        },
+        "best": passed[0] if passed else None,
+        "candidates": [_candidate_dict(c, trial.hand.palm_link) for c in cands],
+    }
+
+
+def _adapt_top(run: _Run, cands: list[_Candidate]) -> list[_Candidate]:
+    ok = sorted((c for c in cands if c.collision_free), key=_Candidate.sort_key)
+    top, rest = ok[: run.config.top_k], ok[run.config.top_k:]
+    for c in rest:
+        c.reason = f"not adapted: not among the top {run.config.top_k} by pre-score"
+    for c in top:
+        run.adapt(c)
+    return top
+
+
+def adapt_plan(plan: dict[str, Any], source: str, store, *, world=None, scene_path: str | None = None,
+               pose: str | None = None, pose_index: int | None = None,
+               config: AdaptConfig | None = None) -> dict[str, Any]:
+    """A classify plan -> the adapt plan (a new dict; ``plan`` is not changed).
+
+    ``world`` is reused when given (it must match the trial's scene and hand), else one is opened
+    and closed here. ``scene_path`` replaces the plan's scene; ``pose`` / ``pose_index`` its pose.
+    """
+    start = time.perf_counter()
+    if isinstance(pose, str):
+        pose = parse_pose(pose)
+    section = plan.get("classify")
+    if not isinstance(section, dict) or not isinstance(section.get("category"), str):
+        raise InputError("missing: run classify first (need classify.category)", file=source, field="classify.category")
+    category = section["category"]
+    trial = trial_from_plan(plan, source)
+    if scene_path is not None:
+        scene = assets.load_scene(scene_path)
+        trial = dataclasses.replace(trial, scene=scene, scene_path=str(scene_path))
+    own = world is None
+    world = open_world(trial) if own else world
+    try:
+        with silence_stdout():  # pybullet's IK warns on the C-level stdout once per process
+            prepare_world(world, trial)
+            trial = select_pose(trial, world, pose=pose, pose_index=pose_index)
+            adapt = run_adapt(trial, category, store, world, config)
+    finally:
+        if own:
+            world.close()
+    out = advance(plan, "adapt")
+    out.update(envelope_sections(trial))
+    out["adapt"] = adapt
+    out["timings"] = {**out.get("timings", {}), "adapt": time.perf_counter() - start}
+    ok = adapt["best"] is not None
+    reason = "" if ok else _why_not(adapt)
+    out["result"] = {"success": ok, "reason": reason}
+    return out
+
+
+def _why_not(adapt: dict[str, Any]) -> str:
+    n = adapt["counts"]
+    if not adapt["preshapes"]:
+        return f"no preshape of category {adapt['category']!r} is made for this hand"
+    if n["reachable"] == 0:
+        return f"none of the {n['candidates']} starting poses is reachable by the arm"
+    if n["collision_free"] == 0:
+        return f"all {n['reachable']} reachable starting poses collide"
+    return (f"no adapted preshape reaches the Qp threshold {adapt['qp']['threshold']:.3f} "
+            f"({n['adapted']} adapted, 2c {'used' if adapt['branch_2c']['used'] else 'not used'})")
+
+
+__all__ = ["AdaptConfig", "adapt_plan", "prepare_world", "run_adapt"]

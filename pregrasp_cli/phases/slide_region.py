@@ -1,0 +1,194 @@
+"""The final region F of a slide in world x-y (method.md A2, Part C item 6) and Qm (Part C item 5).
+
+F comes from a manipulation template (a polygon in the robot base frame), is mapped to the world,
+clipped to the table top and to the arm's workspace (a disc of :data:`REACH` around the base
+axis, as a 32-gon), and, for templates with an ``overhang`` bound (flat objects at the table's near
+edge), clipped to the band of centroid positions whose overhang over that edge lies within the
+bounds for the object's extent across the edge. An object is in F when the centroid of its mesh,
+projected on the table, lies inside the polygon.
+
+``Qm(p) = -(d(p, F) + lambda * d(p, C))`` with lambda = 1: d(p, F) is the Euclidean distance of the
+centroid to the polygon (0 inside), d(p, C) the violation of the pose constraints: tilt of the
+up axis beyond :data:`MAX_TILT` (radians) plus the overhang outside its bounds (metres).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pregrasp_cli.geometry import transform_points
+from pregrasp_cli.model import Manipulation, Scene
+from pregrasp_cli.qp import clip_to_rectangle, polygon_area
+
+REACH = 0.78  # m, horizontal radius around the base axis where the hand works on the table
+MAX_TILT = np.deg2rad(10.0)
+QM_LAMBDA = 1.0
+
+
+def clip_convex(polygon, clip) -> np.ndarray:
+    """Sutherland-Hodgman clip of a (k, 2) polygon by a convex counter-clockwise (j, 2) polygon."""
+    out = [np.asarray(v, float) for v in np.asarray(polygon, float).reshape(-1, 2)]
+    clip = np.asarray(clip, float).reshape(-1, 2)
+    for i in range(len(clip)):
+        a, b = clip[i - 1], clip[i]
+        if not out:
+            break
+        src, out = out, []
+
+        def side(v, a=a, b=b):
+            return (b[0] - a[0]) * (v[1] - a[1]) - (b[1] - a[1]) * (v[0] - a[0])
+
+        for k, cur in enumerate(src):
+            prev = src[k - 1]
+            sc, sp = side(cur), side(prev)
+            if (sc >= 0) != (sp >= 0):
+                t = sp / (sp - sc)
+                out.append(prev + t * (cur - prev))
+            if sc >= 0:
+                out.append(cur)
+    return np.asarray(out, float).reshape(-1, 2)
+
+
+def _ccw(poly: np.ndarray) -> np.ndarray:
+    x, y = poly[:, 0], poly[:, 1]
+    signed = np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))
+    return poly if signed >= 0 else poly[::-1]
+
+
+def table_rectangle(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """(2,) lower and upper world x-y corners of the table top."""
+    c, s = np.asarray(scene.table.center, float), np.asarray(scene.table.size[:2], float)
+    return c - s / 2, c + s / 2
+
+
+def extent_across_edge(vertices_world, axis) -> float:
+    """Extent (m) of (n, 3) world vertices along the horizontal unit ``axis`` (2,)."""
+    d = np.asarray(vertices_world, float)[:, :2] @ np.asarray(axis, float)
+    return float(d.max() - d.min())
+
+
+def final_region(manip: Manipulation, scene: Scene, vertices_world=None) -> dict:
+    """F in world x-y for ``manip`` on ``scene`` (object vertices (n, 3) in the world for overhangs).
+
+    Returns ``polygon`` ((k, 2) list, counter-clockwise), ``size`` (area over the placement area,
+    capped at 1), ``template``, ``overhang`` (bounds or None), ``edge`` (x of the near table edge
+    used for the overhang, or None) and ``extent`` (object extent across it).
+    """
+    fr = manip.final_region
+    base = scene.robot.base_pose
+    from pregrasp_cli.geometry import pose_to_matrix
+
+    poly = np.asarray(fr.polygon, float)
+    if fr.frame_id == "robot":
+        pts = np.column_stack([poly, np.zeros(len(poly))])
+        poly = transform_points(pose_to_matrix(base), pts)[:, :2]
+    lo, hi = table_rectangle(scene)
+    poly = _ccw(clip_to_rectangle(_ccw(poly), lo, hi)) if len(poly) else poly
+    centre = np.asarray(base.position[:2], float)
+    ang = np.linspace(0, 2 * np.pi, 32, endpoint=False)
+    disc = centre + REACH * np.column_stack([np.cos(ang), np.sin(ang)])
+    if len(poly) >= 3:
+        poly = clip_convex(poly, disc)
+    edge = extent = None
+    if fr.overhang is not None and vertices_world is not None and len(poly) >= 3:
+        # the near edge: the table side closest to the robot base (the region straddles it)
+        edge = float(lo[0])
+        extent = extent_across_edge(vertices_world, (1.0, 0.0))
+        o_lo, o_hi = fr.overhang
+        # centroid x for an overhang fraction f of a centred extent e: edge + e/2 - f e
+        x_min, x_max = edge + extent * (0.5 - o_hi), edge + extent * (0.5 - o_lo)
+        poly = clip_to_rectangle(poly, (x_min, lo[1] - 1.0), (x_max, hi[1] + 1.0))
+    area = polygon_area(poly) if len(poly) >= 3 else 0.0
+    place = float(np.prod(scene.placement.size))
+    return {
+        "polygon": [[float(a), float(b)] for a, b in poly],
+        "size": float(min(1.0, area / place)) if place > 0 else 0.0,
+        "template": manip.name,
+        "frame_id": "world",
+        "overhang": None if fr.overhang is None else list(fr.overhang),
+        "edge_x": edge,
+        "extent": extent,
+    }
+
+
+def inside(polygon, point) -> bool:
+    """True if the (2,) ``point`` lies inside (or on) the convex counter-clockwise (k, 2) polygon."""
+    poly = np.asarray(polygon, float).reshape(-1, 2)
+    if len(poly) < 3:
+        return False
+    p = np.asarray(point, float)[:2]
+    for i in range(len(poly)):
+        a, b = poly[i - 1], poly[i]
+        if (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) < -1e-12:
+            return False
+    return True
+
+
+def distance(polygon, point) -> float:
+    """Euclidean distance (m) of the (2,) ``point`` to the polygon (0 inside; inf for an empty F)."""
+    poly = np.asarray(polygon, float).reshape(-1, 2)
+    if len(poly) < 3:
+        return float("inf")
+    if inside(poly, point):
+        return 0.0
+    p = np.asarray(point, float)[:2]
+    best = np.inf
+    for i in range(len(poly)):
+        a, b = poly[i - 1], poly[i]
+        ab = b - a
+        t = np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-18), 0.0, 1.0)
+        best = min(best, float(np.linalg.norm(p - (a + t * ab))))
+    return best
+
+
+def sample_inside(polygon, rng: np.random.Generator, margin: float = 0.0) -> np.ndarray:
+    """A (2,) point drawn uniformly inside the polygon (rejection from its bounds), ``margin`` inland."""
+    poly = np.asarray(polygon, float).reshape(-1, 2)
+    lo, hi = poly.min(axis=0), poly.max(axis=0)
+    for _ in range(200):
+        q = rng.uniform(lo, hi)
+        if inside(poly, q) and (margin <= 0 or _edge_distance(poly, q) >= margin):
+            return q
+    return poly.mean(axis=0)
+
+
+def _edge_distance(poly: np.ndarray, q: np.ndarray) -> float:
+    out = np.inf
+    for i in range(len(poly)):
+        a, b = poly[i - 1], poly[i]
+        ab = b - a
+        t = np.clip(np.dot(q - a, ab) / max(np.dot(ab, ab), 1e-18), 0.0, 1.0)
+        out = min(out, float(np.linalg.norm(q - (a + t * ab))))
+    return out
+
+
+def pose_checks(region: dict, T_world_object: np.ndarray, mesh) -> dict:
+    """Where an object pose stands with respect to F and the pose constraints, and its Qm.
+
+    Returns ``centroid`` (3,), ``in_region``, ``tilt`` (rad), ``upright`` (tilt <= 10 deg),
+    ``overhang`` (fraction over the near edge or None), ``d_region``, ``d_constraints``, ``qm``.
+    """
+    from pregrasp_cli.geometry import tilt_angle
+
+    c = transform_points(T_world_object, np.asarray(mesh.centroid, float)[None])[0]
+    tilt = float(tilt_angle(T_world_object[:3, :3]))
+    d_f = distance(region["polygon"], c[:2])
+    d_c = max(0.0, tilt - MAX_TILT)
+    over = None
+    if region.get("edge_x") is not None:
+        verts = transform_points(T_world_object, mesh.vertices)
+        e = extent_across_edge(verts, (1.0, 0.0))
+        over = float(np.clip((region["edge_x"] - verts[:, 0].min()) / max(e, 1e-9), 0.0, 1.0))
+        o_lo, o_hi = region["overhang"]
+        d_c += max(0.0, o_lo - over, over - o_hi) * e
+    d_f = float(min(d_f, 10.0))
+    return {
+        "centroid": [float(v) for v in c],
+        "in_region": bool(d_f == 0.0),
+        "tilt": tilt,
+        "upright": bool(tilt <= MAX_TILT),
+        "overhang": over,
+        "d_region": d_f,
+        "d_constraints": float(d_c),
+        "qm": float(-(d_f + QM_LAMBDA * d_c)),
+    }

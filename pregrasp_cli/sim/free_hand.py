@@ -1,0 +1,140 @@
+"""A free-floating copy of the mounted hand, moved by a force-limited constraint (pybullet-notes).
+
+Driving the kuka by position control with IK every tick drifts; a free hand moved by a
+force-limited base constraint, with the arm checked by IK along the path, is stable. The
+:class:`FreeHand` is that hand: the hand URDF loaded as its own body (``hands/data/<hand>.urdf``),
+its finger joints held by position control, its base fixed to the world by a constraint whose
+child frame follows the commanded palm pose each tick. Gravity on the hand is compensated by an
+upward force per link, and the constraint's target is offset by ``press`` metres into the object,
+so that the constraint saturates at ``max_force``: the normal force on the object is then about
+``max_force`` (see ``phases/slide_physics.py``). The robot body itself is made non-colliding
+(:func:`ghost_robot`) so that only the free hand touches the object.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+import pybullet
+
+from pregrasp_cli.errors import HandError
+from pregrasp_cli.geometry import invert
+from pregrasp_cli.sim.dynamics import as_matrix, pq
+from pregrasp_cli.sim.shapes import silence_stdout
+
+FINGER_FORCE = 20.0  # N m per finger joint (position control, the URDF limits are soft under torque)
+
+
+def hand_urdf_path(world) -> Path:
+    """The stand-alone URDF of the World's hand (``hands/data/<name with _>.urdf``)."""
+    from pregrasp_cli.hands import DATA_DIR  # same layer, no pybullet there
+
+    path = DATA_DIR / f"{world.hand.name.replace('-', '_')}.urdf"
+    if not path.is_file():
+        raise HandError(f"no stand-alone URDF for hand {world.hand.name!r}: {path}", field="robot.hand")
+    return path
+
+
+def ghost_robot(world) -> None:
+    """Let no link of the World's robot collide with anything (it stays a visual of the arm path)."""
+    for link in [-1, *range(world._p.getNumJoints(world.robot))]:
+        world._p.setCollisionFilterGroupMask(world.robot, link, 0, 0)
+
+
+def drop_robot(world) -> None:
+    """Remove the World's robot body (a physics-only World then holds table, objects and free hands)."""
+    world._p.removeBody(world.robot)
+    world.robot = -1
+
+
+class FreeHand:
+    """The hand as a free body in ``world``, palm at ``T_world_palm`` (4, 4), joints ``joints``."""
+
+    def __init__(self, world, T_world_palm, joints: Mapping[str, float], *, max_force: float,
+                 urdf: str | Path | None = None):
+        self.world = world
+        p = world._p
+        path = Path(urdf) if urdf is not None else hand_urdf_path(world)
+        with silence_stdout():
+            self.body = p.loadURDF(str(path), [0, 0, 0], [0, 0, 0, 1], useFixedBase=False,
+                                   flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+        self.links: dict[str, int] = {p.getBodyInfo(self.body)[0].decode(): -1}
+        self.joints: dict[str, int] = {}
+        for j in range(p.getNumJoints(self.body)):
+            info = p.getJointInfo(self.body, j)
+            self.links[info[12].decode()] = j
+            if info[2] in (pybullet.JOINT_REVOLUTE, pybullet.JOINT_PRISMATIC):
+                self.joints[info[1].decode()] = j
+        fr = world.scene.friction.hand_object
+        for link in self.links.values():
+            p.changeDynamics(self.body, link, lateralFriction=fr)
+        palm = world.hand.palm_link
+        if palm not in self.links:
+            raise HandError(f"palm link {palm!r} not in {path.name}", field="palm_link")
+        self.palm = self.links[palm]
+        self.hold(joints, reset=True)
+        T_base = world.body_link_pose(self.body, -1)
+        T_palm = world.body_link_pose(self.body, self.palm)
+        self.T_palm_base = invert(T_palm) @ T_base
+        self.place(T_world_palm)
+        self._masses = [(k, p.getDynamicsInfo(self.body, k)[0]) for k in self.links.values()]
+        self._masses = [(k, m) for k, m in self._masses if m > 0]
+        self.mass = float(sum(m for _, m in self._masses))
+        self.cid = world.create_fixed_constraint(self.body, -1, -1, -1, max_force=max_force)
+        self.command(T_world_palm)
+
+    def hold(self, joints: Mapping[str, float], *, reset: bool = False) -> None:
+        """Position-control the hand joints at ``joints`` (names as in the robot); ``reset`` sets them too."""
+        p = self.world._p
+        names = [n for n in joints if n in self.joints]
+        idx = [self.joints[n] for n in names]
+        if reset:
+            for n, j in zip(names, idx):
+                p.resetJointState(self.body, j, float(joints[n]), 0.0)
+        p.setJointMotorControlArray(self.body, idx, pybullet.POSITION_CONTROL,
+                                    targetPositions=[float(joints[n]) for n in names],
+                                    forces=[FINGER_FORCE] * len(idx))
+
+    def place(self, T_world_palm) -> None:
+        """Teleport the hand (set-up only, before any stepping)."""
+        pos, orn = pq(as_matrix(T_world_palm) @ self.T_palm_base @ self.world._com_offset(self.body, -1))
+        self.world._p.resetBasePositionAndOrientation(self.body, pos, orn)
+
+    def command(self, T_world_palm, press=(0.0, 0.0, 0.0)) -> None:
+        """Move the constraint's target to the palm pose (4, 4), shifted by ``press`` (3,) metres."""
+        T = as_matrix(T_world_palm) @ self.T_palm_base
+        T = T.copy()
+        T[:3, 3] += np.asarray(press, dtype=float)
+        self.world.change_constraint(self.cid, child_frame=T)
+
+    def compensate_gravity(self) -> None:
+        """Apply, for the next step, an upward force equal to each link's weight at its COM."""
+        p, g = self.world._p, self.world.scene.gravity
+        links = [k for k, _ in self._masses if k >= 0]
+        states = dict(zip(links, p.getLinkStates(self.body, links))) if links else {}
+        for link, m in self._masses:
+            pos = p.getBasePositionAndOrientation(self.body)[0] if link == -1 else states[link][0]
+            p.applyExternalForce(self.body, link, [-m * c for c in g], list(pos), pybullet.WORLD_FRAME)
+
+    def release(self) -> None:
+        """Take the hand out of the world (constraint and body), leaving the object to settle."""
+        self.world.remove_constraint(self.cid)
+        self.world._p.removeBody(self.body)
+
+    def palm_pose(self) -> np.ndarray:
+        """(4, 4) simulated world pose of the palm link."""
+        return self.world.body_link_pose(self.body, self.palm)
+
+    def contact_links(self, body: int) -> dict[str, float]:
+        """Hand link name -> summed normal force (N) of its contact points with ``body`` (this step)."""
+        names = {v: k for k, v in self.links.items()}
+        out: dict[str, float] = {}
+        for r in self.world._p.getContactPoints(bodyA=self.body, bodyB=body):
+            name = names.get(r[3], "?")
+            out[name] = out.get(name, 0.0) + float(r[9])
+        return out
+
+
+__all__ = ["FINGER_FORCE", "FreeHand", "drop_robot", "ghost_robot", "hand_urdf_path"]
