@@ -267,7 +267,7 @@ def five_finger() -> tuple[str, dict]:
         shadow_finger(prefix, "rh_palm", xyz, axis, links, joints)
     # little finger: metacarpal joint LFJ5, then a standard finger on the metacarpal
     links.append(Link("rh_lfmetacarpal", 0.030, [box_span((-0.009, 0.009), (-0.010, 0.010), (0.0, 0.055))]))
-    joints.append(Joint("rh_LFJ5", "rh_palm", "rh_lfmetacarpal", (-0.033, 0, 0.02071), axis=(0.573576436, 0, 0.819152044),
+    joints.append(Joint("rh_LFJ5", "rh_palm", "rh_lfmetacarpal", (-0.033, 0, 0.02071), axis=(math.sin(math.radians(35.0)), 0, math.cos(math.radians(35.0))),
                         lower=0.0, upper=45 * DEG, comment="LF: J5 metacarpal (lfmetacarpal.urdf.xacro)"))
     shadow_finger("LF", "rh_lfmetacarpal", (0, 0, 0.06579), (0.0, 1.0, 0.0), links, joints)
     # thumb (thumb/*.urdf.xacro)

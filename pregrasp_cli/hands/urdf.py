@@ -260,7 +260,7 @@ def read_urdf(path: str | Path) -> Urdf:
 
 
 def _fmt(x: float) -> str:
-    s = f"{x:.10g}"
+    s = f"{x:.15g}"  # enough digits that unit axes stay unit for Bullet (warns at ~1e-10)
     return "0" if s in ("-0", "0") else s
 
 

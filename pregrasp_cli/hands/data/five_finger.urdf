@@ -28,7 +28,7 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
     <inertial>
       <origin xyz="0 -0.005 -0.029" rpy="0 0 0"/>
       <mass value="0.25"/>
-      <inertia ixx="0.0005488333333" ixy="0" ixz="0" iyy="0.0007550833333" iyz="0" izz="0.0002104166667"/>
+      <inertia ixx="0.000548833333333333" ixy="0" ixz="0" iyy="0.000755083333333333" iyz="0" izz="0.000210416666666667"/>
     </inertial>
     <visual>
       <origin xyz="0 -0.005 -0.029" rpy="0 0 0"/>
@@ -53,7 +53,7 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
     <inertial>
       <origin xyz="0 0 0.017" rpy="0 0 0"/>
       <mass value="0.1"/>
-      <inertia ixx="1.443333333e-05" ixy="0" ixz="0" iyy="1.713333333e-05" iyz="0" izz="1.23e-05"/>
+      <inertia ixx="1.44333333333333e-05" ixy="0" ixz="0" iyy="1.71333333333333e-05" iyz="0" izz="1.23e-05"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.017" rpy="0 0 0"/>
@@ -117,7 +117,7 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
     <inertial>
       <origin xyz="0 0 0.0125" rpy="0 0 0"/>
       <mass value="0.017"/>
-      <inertia ixx="1.229666667e-06" ixy="0" ixz="0" iyy="1.229666667e-06" iyz="0" izz="6.885e-07"/>
+      <inertia ixx="1.22966666666667e-06" ixy="0" ixz="0" iyy="1.22966666666667e-06" iyz="0" izz="6.885e-07"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0125" rpy="0 0 0"/>
@@ -188,7 +188,7 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
     <inertial>
       <origin xyz="0 0 0.0125" rpy="0 0 0"/>
       <mass value="0.017"/>
-      <inertia ixx="1.229666667e-06" ixy="0" ixz="0" iyy="1.229666667e-06" iyz="0" izz="6.885e-07"/>
+      <inertia ixx="1.22966666666667e-06" ixy="0" ixz="0" iyy="1.22966666666667e-06" iyz="0" izz="6.885e-07"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0125" rpy="0 0 0"/>
@@ -259,7 +259,7 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
     <inertial>
       <origin xyz="0 0 0.0125" rpy="0 0 0"/>
       <mass value="0.017"/>
-      <inertia ixx="1.229666667e-06" ixy="0" ixz="0" iyy="1.229666667e-06" iyz="0" izz="6.885e-07"/>
+      <inertia ixx="1.22966666666667e-06" ixy="0" ixz="0" iyy="1.22966666666667e-06" iyz="0" izz="6.885e-07"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0125" rpy="0 0 0"/>
@@ -346,7 +346,7 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
     <inertial>
       <origin xyz="0 0 0.0125" rpy="0 0 0"/>
       <mass value="0.017"/>
-      <inertia ixx="1.229666667e-06" ixy="0" ixz="0" iyy="1.229666667e-06" iyz="0" izz="6.885e-07"/>
+      <inertia ixx="1.22966666666667e-06" ixy="0" ixz="0" iyy="1.22966666666667e-06" iyz="0" izz="6.885e-07"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0125" rpy="0 0 0"/>
@@ -410,7 +410,7 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
     <inertial>
       <origin xyz="0 0 0.0185" rpy="0 0 0"/>
       <mass value="0.04"/>
-      <inertia ixx="5.665833333e-06" ixy="0" ixz="0" iyy="5.665833333e-06" iyz="0" izz="2.205e-06"/>
+      <inertia ixx="5.66583333333333e-06" ixy="0" ixz="0" iyy="5.66583333333333e-06" iyz="0" izz="2.205e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0185" rpy="0 0 0"/>
@@ -433,7 +433,7 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
     <inertial>
       <origin xyz="0 0 0.0165" rpy="0 0 0"/>
       <mass value="0.02"/>
-      <inertia ixx="2.052916667e-06" ixy="0" ixz="0" iyy="2.052916667e-06" iyz="0" izz="9.025e-07"/>
+      <inertia ixx="2.05291666666667e-06" ixy="0" ixz="0" iyy="2.05291666666667e-06" iyz="0" izz="9.025e-07"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.0165" rpy="0 0 0"/>
@@ -449,7 +449,7 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
     <inertial>
       <origin xyz="0 0 0.01375" rpy="0 0 0"/>
       <mass value="0.016"/>
-      <inertia ixx="1.332333333e-06" ixy="0" ixz="0" iyy="1.332333333e-06" iyz="0" izz="6.48e-07"/>
+      <inertia ixx="1.33233333333333e-06" ixy="0" ixz="0" iyy="1.33233333333333e-06" iyz="0" izz="6.48e-07"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.01375" rpy="0 0 0"/>
@@ -483,14 +483,14 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
     <child link="rh_wrist"/>
     <origin xyz="0 -0.026 -0.079" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.5235987756" upper="0.1745329252" effort="10" velocity="2"/>
+    <limit lower="-0.523598775598299" upper="0.174532925199433" effort="10" velocity="2"/>
   </joint>
   <joint name="rh_WRJ1" type="revolute">
     <parent link="rh_wrist"/>
     <child link="rh_palm"/>
     <origin xyz="0 0 0.034" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.6981317008" upper="0.4886921906" effort="30" velocity="2"/>
+    <limit lower="-0.698131700797732" upper="0.488692190558412" effort="30" velocity="2"/>
   </joint>
   <!-- FF: J4 abduction, J3 J2 J1 flexion (sr_description finger/*.urdf.xacro) -->
   <joint name="rh_FFJ4" type="revolute">
@@ -498,28 +498,28 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
     <child link="rh_ffknuckle"/>
     <origin xyz="0.033 0 0.095" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-0.3490658504" upper="0.3490658504" effort="2" velocity="2"/>
+    <limit lower="-0.349065850398866" upper="0.349065850398866" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_FFJ3" type="revolute">
     <parent link="rh_ffknuckle"/>
     <child link="rh_ffproximal"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.2617993878" upper="1.570796327" effort="2" velocity="2"/>
+    <limit lower="-0.261799387799149" upper="1.5707963267949" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_FFJ2" type="revolute">
     <parent link="rh_ffproximal"/>
     <child link="rh_ffmiddle"/>
     <origin xyz="0 0 0.045" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="0" upper="1.570796327" effort="2" velocity="2"/>
+    <limit lower="0" upper="1.5707963267949" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_FFJ1" type="revolute">
     <parent link="rh_ffmiddle"/>
     <child link="rh_ffdistal"/>
     <origin xyz="0 0 0.025" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="0" upper="1.570796327" effort="2" velocity="2"/>
+    <limit lower="0" upper="1.5707963267949" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_FFtip" type="fixed">
     <parent link="rh_ffdistal"/>
@@ -532,28 +532,28 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
     <child link="rh_mfknuckle"/>
     <origin xyz="0.011 0 0.099" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-0.3490658504" upper="0.3490658504" effort="2" velocity="2"/>
+    <limit lower="-0.349065850398866" upper="0.349065850398866" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_MFJ3" type="revolute">
     <parent link="rh_mfknuckle"/>
     <child link="rh_mfproximal"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.2617993878" upper="1.570796327" effort="2" velocity="2"/>
+    <limit lower="-0.261799387799149" upper="1.5707963267949" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_MFJ2" type="revolute">
     <parent link="rh_mfproximal"/>
     <child link="rh_mfmiddle"/>
     <origin xyz="0 0 0.045" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="0" upper="1.570796327" effort="2" velocity="2"/>
+    <limit lower="0" upper="1.5707963267949" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_MFJ1" type="revolute">
     <parent link="rh_mfmiddle"/>
     <child link="rh_mfdistal"/>
     <origin xyz="0 0 0.025" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="0" upper="1.570796327" effort="2" velocity="2"/>
+    <limit lower="0" upper="1.5707963267949" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_MFtip" type="fixed">
     <parent link="rh_mfdistal"/>
@@ -566,28 +566,28 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
     <child link="rh_rfknuckle"/>
     <origin xyz="-0.011 0 0.095" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.3490658504" upper="0.3490658504" effort="2" velocity="2"/>
+    <limit lower="-0.349065850398866" upper="0.349065850398866" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_RFJ3" type="revolute">
     <parent link="rh_rfknuckle"/>
     <child link="rh_rfproximal"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.2617993878" upper="1.570796327" effort="2" velocity="2"/>
+    <limit lower="-0.261799387799149" upper="1.5707963267949" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_RFJ2" type="revolute">
     <parent link="rh_rfproximal"/>
     <child link="rh_rfmiddle"/>
     <origin xyz="0 0 0.045" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="0" upper="1.570796327" effort="2" velocity="2"/>
+    <limit lower="0" upper="1.5707963267949" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_RFJ1" type="revolute">
     <parent link="rh_rfmiddle"/>
     <child link="rh_rfdistal"/>
     <origin xyz="0 0 0.025" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="0" upper="1.570796327" effort="2" velocity="2"/>
+    <limit lower="0" upper="1.5707963267949" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_RFtip" type="fixed">
     <parent link="rh_rfdistal"/>
@@ -599,8 +599,8 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
     <parent link="rh_palm"/>
     <child link="rh_lfmetacarpal"/>
     <origin xyz="-0.033 0 0.02071" rpy="0 0 0"/>
-    <axis xyz="0.573576436 0 0.819152044"/>
-    <limit lower="0" upper="0.7853981634" effort="2" velocity="2"/>
+    <axis xyz="0.573576436351046 0 0.819152044288992"/>
+    <limit lower="0" upper="0.785398163397448" effort="2" velocity="2"/>
   </joint>
   <!-- LF: J4 abduction, J3 J2 J1 flexion (sr_description finger/*.urdf.xacro) -->
   <joint name="rh_LFJ4" type="revolute">
@@ -608,28 +608,28 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
     <child link="rh_lfknuckle"/>
     <origin xyz="0 0 0.06579" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.3490658504" upper="0.3490658504" effort="2" velocity="2"/>
+    <limit lower="-0.349065850398866" upper="0.349065850398866" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_LFJ3" type="revolute">
     <parent link="rh_lfknuckle"/>
     <child link="rh_lfproximal"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.2617993878" upper="1.570796327" effort="2" velocity="2"/>
+    <limit lower="-0.261799387799149" upper="1.5707963267949" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_LFJ2" type="revolute">
     <parent link="rh_lfproximal"/>
     <child link="rh_lfmiddle"/>
     <origin xyz="0 0 0.045" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="0" upper="1.570796327" effort="2" velocity="2"/>
+    <limit lower="0" upper="1.5707963267949" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_LFJ1" type="revolute">
     <parent link="rh_lfmiddle"/>
     <child link="rh_lfdistal"/>
     <origin xyz="0 0 0.025" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="0" upper="1.570796327" effort="2" velocity="2"/>
+    <limit lower="0" upper="1.5707963267949" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_LFtip" type="fixed">
     <parent link="rh_lfdistal"/>
@@ -640,37 +640,37 @@ a tendon), not a URDF mimic; inertias are those of the shapes with Shadow's mass
   <joint name="rh_THJ5" type="revolute">
     <parent link="rh_palm"/>
     <child link="rh_thbase"/>
-    <origin xyz="0.034 -0.00858 0.029" rpy="0 0.7853981634 0"/>
+    <origin xyz="0.034 -0.00858 0.029" rpy="0 0.785398163397448 0"/>
     <axis xyz="0 0 -1"/>
-    <limit lower="-1.047197551" upper="1.047197551" effort="5" velocity="4"/>
+    <limit lower="-1.0471975511966" upper="1.0471975511966" effort="5" velocity="4"/>
   </joint>
   <joint name="rh_THJ4" type="revolute">
     <parent link="rh_thbase"/>
     <child link="rh_thproximal"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="0" upper="1.221730476" effort="3" velocity="2"/>
+    <limit lower="0" upper="1.22173047639603" effort="3" velocity="2"/>
   </joint>
   <joint name="rh_THJ3" type="revolute">
     <parent link="rh_thproximal"/>
     <child link="rh_thhub"/>
     <origin xyz="0 0 0.038" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.2094395102" upper="0.2094395102" effort="2" velocity="2"/>
+    <limit lower="-0.20943951023932" upper="0.20943951023932" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_THJ2" type="revolute">
     <parent link="rh_thhub"/>
     <child link="rh_thmiddle"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-0.6981317008" upper="0.6981317008" effort="2" velocity="2"/>
+    <limit lower="-0.698131700797732" upper="0.698131700797732" effort="2" velocity="2"/>
   </joint>
   <joint name="rh_THJ1" type="revolute">
     <parent link="rh_thmiddle"/>
     <child link="rh_thdistal"/>
-    <origin xyz="0 0 0.032" rpy="0 0 -1.570796327"/>
+    <origin xyz="0 0 0.032" rpy="0 0 -1.5707963267949"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.2617993878" upper="1.570796327" effort="1" velocity="4"/>
+    <limit lower="-0.261799387799149" upper="1.5707963267949" effort="1" velocity="4"/>
   </joint>
   <joint name="rh_THtip" type="fixed">
     <parent link="rh_thdistal"/>

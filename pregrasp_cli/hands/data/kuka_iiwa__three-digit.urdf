@@ -260,7 +260,7 @@ THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE POSSIBILITY OF SUCH DAMAGE. -->
     <inertial>
       <origin xyz="0 -0.005 0" rpy="0 0 0" />
       <mass value="0.1" />
-      <inertia ixx="5.416666667e-05" ixy="0" ixz="0" iyy="0.0001066666667" iyz="0" izz="5.416666667e-05" />
+      <inertia ixx="5.41666666666667e-05" ixy="0" ixz="0" iyy="0.000106666666666667" iyz="0" izz="5.41666666666667e-05" />
     </inertial>
     <visual>
       <origin xyz="0 -0.005 0" rpy="0 0 0" />
@@ -280,7 +280,7 @@ THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE POSSIBILITY OF SUCH DAMAGE. -->
     <inertial>
       <origin xyz="0 0 -0.006" rpy="0 0 0" />
       <mass value="0.4" />
-      <inertia ixx="9.013333333e-05" ixy="0" ixz="0" iyy="0.0002401333333" iyz="0" izz="0.0001766666667" />
+      <inertia ixx="9.01333333333333e-05" ixy="0" ixz="0" iyy="0.000240133333333333" iyz="0" izz="0.000176666666666667" />
     </inertial>
     <visual>
       <origin xyz="0 0 -0.006" rpy="0 0 0" />
@@ -340,7 +340,7 @@ THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE POSSIBILITY OF SUCH DAMAGE. -->
     <inertial>
       <origin xyz="0 0 0.0125" rpy="0 0 0" />
       <mass value="0.02" />
-      <inertia ixx="1.361666667e-06" ixy="0" ixz="0" iyy="1.361666667e-06" iyz="0" izz="6.4e-07" />
+      <inertia ixx="1.36166666666667e-06" ixy="0" ixz="0" iyy="1.36166666666667e-06" iyz="0" izz="6.4e-07" />
     </inertial>
     <visual>
       <origin xyz="0 0 0.0125" rpy="0 0 0" />
@@ -427,7 +427,7 @@ THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE POSSIBILITY OF SUCH DAMAGE. -->
     <inertial>
       <origin xyz="0 0 0.0125" rpy="0 0 0" />
       <mass value="0.02" />
-      <inertia ixx="1.361666667e-06" ixy="0" ixz="0" iyy="1.361666667e-06" iyz="0" izz="6.4e-07" />
+      <inertia ixx="1.36166666666667e-06" ixy="0" ixz="0" iyy="1.36166666666667e-06" iyz="0" izz="6.4e-07" />
     </inertial>
     <visual>
       <origin xyz="0 0 0.0125" rpy="0 0 0" />
@@ -514,7 +514,7 @@ THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE POSSIBILITY OF SUCH DAMAGE. -->
     <inertial>
       <origin xyz="0 0 0.0125" rpy="0 0 0" />
       <mass value="0.02" />
-      <inertia ixx="1.361666667e-06" ixy="0" ixz="0" iyy="1.361666667e-06" iyz="0" izz="6.4e-07" />
+      <inertia ixx="1.36166666666667e-06" ixy="0" ixz="0" iyy="1.36166666666667e-06" iyz="0" izz="6.4e-07" />
     </inertial>
     <visual>
       <origin xyz="0 0 0.0125" rpy="0 0 0" />
@@ -558,23 +558,23 @@ THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE POSSIBILITY OF SUCH DAMAGE. -->
   <joint name="td_TH_alpha" type="revolute">
     <parent link="td_palm" />
     <child link="td_TH_proximal" />
-    <origin xyz="0 0 -0.03" rpy="0 3.141592654 0" />
+    <origin xyz="0 0 -0.03" rpy="0 3.14159265358979 0" />
     <axis xyz="1 0 0" />
-    <limit lower="0" upper="1.745329252" effort="2" velocity="2" />
+    <limit lower="0" upper="1.74532925199433" effort="2" velocity="2" />
   </joint>
   <joint name="td_TH_beta" type="revolute">
     <parent link="td_TH_proximal" />
     <child link="td_TH_middle" />
     <origin xyz="0 0 0.045" rpy="0 0 0" />
     <axis xyz="1 0 0" />
-    <limit lower="0" upper="1.570796327" effort="2" velocity="2" />
+    <limit lower="0" upper="1.5707963267949" effort="2" velocity="2" />
   </joint>
   <joint name="td_TH_gamma" type="revolute">
     <parent link="td_TH_middle" />
     <child link="td_TH_distal" />
     <origin xyz="0 0 0.035" rpy="0 0 0" />
     <axis xyz="1 0 0" />
-    <limit lower="0" upper="1.570796327" effort="2" velocity="2" />
+    <limit lower="0" upper="1.5707963267949" effort="2" velocity="2" />
   </joint>
   <joint name="td_TH_tip_joint" type="fixed">
     <parent link="td_TH_distal" />
@@ -586,28 +586,28 @@ THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE POSSIBILITY OF SUCH DAMAGE. -->
     <child link="td_F1_knuckle" />
     <origin xyz="0.0225 0 0.03" rpy="0 0 0" />
     <axis xyz="0 1 0" />
-    <limit lower="-0.5235987756" upper="0.5235987756" effort="2" velocity="2" />
+    <limit lower="-0.523598775598299" upper="0.523598775598299" effort="2" velocity="2" />
   </joint>
   <joint name="td_F1_alpha" type="revolute">
     <parent link="td_F1_knuckle" />
     <child link="td_F1_proximal" />
     <origin xyz="0 0 0" rpy="0 0 0" />
     <axis xyz="1 0 0" />
-    <limit lower="0" upper="1.745329252" effort="2" velocity="2" />
+    <limit lower="0" upper="1.74532925199433" effort="2" velocity="2" />
   </joint>
   <joint name="td_F1_beta" type="revolute">
     <parent link="td_F1_proximal" />
     <child link="td_F1_middle" />
     <origin xyz="0 0 0.045" rpy="0 0 0" />
     <axis xyz="1 0 0" />
-    <limit lower="0" upper="1.570796327" effort="2" velocity="2" />
+    <limit lower="0" upper="1.5707963267949" effort="2" velocity="2" />
   </joint>
   <joint name="td_F1_gamma" type="revolute">
     <parent link="td_F1_middle" />
     <child link="td_F1_distal" />
     <origin xyz="0 0 0.035" rpy="0 0 0" />
     <axis xyz="1 0 0" />
-    <limit lower="0" upper="1.570796327" effort="2" velocity="2" />
+    <limit lower="0" upper="1.5707963267949" effort="2" velocity="2" />
   </joint>
   <joint name="td_F1_tip_joint" type="fixed">
     <parent link="td_F1_distal" />
@@ -619,28 +619,28 @@ THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE POSSIBILITY OF SUCH DAMAGE. -->
     <child link="td_F2_knuckle" />
     <origin xyz="-0.0225 0 0.03" rpy="0 0 0" />
     <axis xyz="0 1 0" />
-    <limit lower="-0.5235987756" upper="0.5235987756" effort="2" velocity="2" />
+    <limit lower="-0.523598775598299" upper="0.523598775598299" effort="2" velocity="2" />
   </joint>
   <joint name="td_F2_alpha" type="revolute">
     <parent link="td_F2_knuckle" />
     <child link="td_F2_proximal" />
     <origin xyz="0 0 0" rpy="0 0 0" />
     <axis xyz="1 0 0" />
-    <limit lower="0" upper="1.745329252" effort="2" velocity="2" />
+    <limit lower="0" upper="1.74532925199433" effort="2" velocity="2" />
   </joint>
   <joint name="td_F2_beta" type="revolute">
     <parent link="td_F2_proximal" />
     <child link="td_F2_middle" />
     <origin xyz="0 0 0.045" rpy="0 0 0" />
     <axis xyz="1 0 0" />
-    <limit lower="0" upper="1.570796327" effort="2" velocity="2" />
+    <limit lower="0" upper="1.5707963267949" effort="2" velocity="2" />
   </joint>
   <joint name="td_F2_gamma" type="revolute">
     <parent link="td_F2_middle" />
     <child link="td_F2_distal" />
     <origin xyz="0 0 0.035" rpy="0 0 0" />
     <axis xyz="1 0 0" />
-    <limit lower="0" upper="1.570796327" effort="2" velocity="2" />
+    <limit lower="0" upper="1.5707963267949" effort="2" velocity="2" />
   </joint>
   <joint name="td_F2_tip_joint" type="fixed">
     <parent link="td_F2_distal" />
@@ -650,6 +650,6 @@ THE USE OF THIS SOFTWARE, EVEN IF ADVISED OF THE POSSIBILITY OF SUCH DAMAGE. -->
   <joint name="lbr_iiwa_link_7__td_mount" type="fixed">
     <parent link="lbr_iiwa_link_7" />
     <child link="td_mount" />
-    <origin xyz="0 0 0.045" rpy="-1.570796327 0 -1.570796327" />
+    <origin xyz="0 0 0.045" rpy="-1.5707963267949 0 -1.5707963267949" />
   </joint>
 </robot>
