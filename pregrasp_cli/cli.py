@@ -410,6 +410,110 @@ def slide_cmd(plan_path, output, db_path) -> None:
                         f"{len(s['trials'])} targets)", markup=False)
 
 
+# --------------------------------------------------------------------------------------------
+# grasp: phase 4 of the method (pregrasp_cli.phases.grasp) and the direct-grasp baseline
+# --------------------------------------------------------------------------------------------
+
+
+@cli.command("grasp")
+@click.argument("plan_path", metavar="SLIDE.json|-|CLASSIFY.json|MESH")
+@click.option("--direct", is_flag=True,
+              help="Context-free baseline (method.md A9): every grasp type in seeded random order at --pose.")
+@click.option("--pose", default=None, help="With --direct: object pose x,y,yaw (m, m, rad) on the table.")
+@click.option("--time-cap", type=float, default=20.0, show_default=True,
+              help="With --direct: seconds per grasp type.")
+@click.option("--seed", type=click.IntRange(0, 2**32 - 1), default=None,
+              help="Seed (default: the plan's seed, 0 for a mesh).")
+@click.option("--scene", "scene_path", type=click.Path(dir_okay=False), default=None,
+              help="With --direct and a mesh: scene YAML (default: the bundled table scene).")
+@click.option("--db", "db_path", type=click.Path(dir_okay=False), default=None, help="Template database file.")
+@click.option("-o", "--output", default="-", show_default=True, help="Output plan file, or - for stdout.")
+def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, output) -> None:
+    """Final grasp with G_F after a slide (writes phase `grasp`); --direct: the context-free baseline."""
+    from pregrasp_cli import assets, constants
+    from pregrasp_cli.errors import NoFeasiblePlan
+    from pregrasp_cli.phases.context import envelope_sections, make_trial, open_world, trial_from_plan
+    from pregrasp_cli.phases.grasp import direct_plan, grasp_plan
+    from pregrasp_cli.phases.poses import parse_pose
+    from pregrasp_cli.planio import new_plan, read_plan, write_plan
+    from pregrasp_cli.store import TemplateStore
+
+    source = "<stdin>" if plan_path == "-" else plan_path
+    if not direct:
+        if pose is not None:
+            raise click.UsageError("--pose needs --direct (the context planner grasps where the slide left the object)")
+        plan = read_plan(plan_path, phases=("slide", "grasp", "plan"))
+        trial = trial_from_plan(plan, source)
+        with TemplateStore.open(db_path) as store, open_world(trial) as world:
+            out = grasp_plan(plan, source, world, store, trial, seed=seed)
+    else:
+        if pose is None:
+            raise click.UsageError("--direct needs --pose x,y,yaw")
+        x, y, yaw = parse_pose(pose)
+        is_mesh = plan_path != "-" and assets.is_mesh_file(Path(plan_path))
+        if is_mesh:
+            scene = assets.load_scene(scene_path or constants.DEFAULT_SCENE)
+            trial = make_trial(assets.load_object(plan_path), scene, scene_path=scene_path or constants.DEFAULT_SCENE,
+                               seed=seed or 0)
+            s = envelope_sections(trial)
+            plan = new_plan("grasp", seed=trial.seed, inputs=s["inputs"], robot=s["robot"],
+                            environment=s["environment"], obj=s["object"])
+            plan["scene"] = s["scene"]
+        else:
+            plan = read_plan(plan_path)
+            trial = trial_from_plan(plan, source)
+        object_pose = assets.object_pose_on_table(trial.obj, trial.scene, x, y, yaw)
+        plan["object"]["pose_initial"] = object_pose.to_dict()
+        with TemplateStore.open(db_path) as store, open_world(trial) as world:
+            out = direct_plan(plan, world, store, trial, object_pose,
+                              seed=int(plan.get("seed", 0) if seed is None else seed), time_cap=time_cap)
+    write_plan(out, output)
+    g = out["grasp"]
+    get_console().print(f"grasp ({g['mode']}): {g['reason']}; type {g.get('grasp_type')}, "
+                        f"{sum(t['samples'] for t in g['tried'])} samples, {out['timings']['grasp']:.2f} s")
+    if not out["result"]["success"]:
+        raise NoFeasiblePlan(out["result"]["reason"], file=None if output == "-" else output)
+
+
+# --------------------------------------------------------------------------------------------
+# render: pictures of plans (pregrasp_cli.render)
+# --------------------------------------------------------------------------------------------
+
+
+@cli.command("render")
+@click.argument("path", metavar="PLAN.json|DIR", type=click.Path(path_type=Path))
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="out.png (keyframe strip) or out.gif (animation); for a folder, the contact sheet (PNG). "
+                   "Default: PLAN.png beside the plan, DIR/contact_sheet.png for a folder.")
+@click.option("--size", default="320x240", show_default=True,
+              help="WIDTHxHEIGHT of one frame (of one tile for a contact sheet).")
+def render_cmd(path, output, size) -> None:
+    """Render a plan headless (keyframes PNG or GIF), or a folder of plans as a contact sheet."""
+    import time
+
+    from pregrasp_cli import render
+    from pregrasp_cli.planio import read_plan
+
+    wh = render.parse_size(size)
+    t0 = time.perf_counter()
+    if path.is_dir():
+        out = output or path / "contact_sheet.png"
+        if out.suffix.lower() != ".png":
+            raise click.UsageError("a contact sheet is a PNG: give -o sheet.png")
+        entries = render.render_contact_sheet(render.plan_files(path), out, wh)
+        ok = sum(e.success for e in entries)
+        for e in entries:
+            if e.error:
+                error_console().print(f"Warning: {e.path}: {e.error}", markup=False)
+        get_console().print(f"render: {len(entries)} plans ({ok} succeeded) -> {out} "
+                            f"({time.perf_counter() - t0:.1f} s)", markup=False)
+        return
+    out = output or path.with_suffix(".png")
+    plan = read_plan(path)
+    render.render_plan(plan, out, wh, source=str(path))
+    get_console().print(f"render: {out} ({time.perf_counter() - t0:.1f} s)", markup=False)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point of the ``pregrasp`` console script."""
     args = sys.argv[1:] if argv is None else argv

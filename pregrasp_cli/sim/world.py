@@ -29,6 +29,7 @@ from pregrasp_cli.errors import HandError, InputError, SimulationError
 from pregrasp_cli.geometry import invert, make_transform, matrix_to_pose
 from pregrasp_cli.model import Contact, FingerSpec, HandSpec, JointState, Pose, Scene
 from pregrasp_cli.sim import shapes
+from pregrasp_cli.sim.collision import CollisionMixin
 from pregrasp_cli.sim.dynamics import DynamicsMixin, as_matrix, pq as _pq
 from pregrasp_cli.sim.ik import IKResult, arm_ik, finger_ik
 from pregrasp_cli.sim.shapes import silence_stdout
@@ -62,7 +63,7 @@ class ObjectInfo:
     mesh_sha256: str | None
 
 
-class World(DynamicsMixin):
+class World(DynamicsMixin, CollisionMixin):
     """One pybullet client owning the scene; use as a context manager.
 
     Parameters

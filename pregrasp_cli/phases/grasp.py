@@ -1,0 +1,254 @@
+"""Phase 4: the final grasp (method.md A4 step 4, A9; Part C items 9, 10, 14, 19).
+
+:func:`grasp_phase` plans with the templates ``G_F`` = the chosen preshape's grasp types that are
+feasible in the object's final region (Eq. 6: the grasp types listed by the category's
+manipulations whose final region holds the object). :func:`direct_grasp` is the context-free
+baseline of A9: all grasp types of the database in seeded random order, each with a time cap.
+
+For each grasp type, :class:`~pregrasp_cli.phases.grasp_sampling.GraspSampler` adapts hand
+samples level by level (refining the resolution when no sample is stable); the stable samples of
+each batch are ranked by the Ferrari-Canny epsilon (L1) and lift-tested in physics
+(:func:`~pregrasp_cli.phases.grasp_lift.lift_test`), best first. The first that passes wins.
+``result.success`` needs force closure AND a passed lift. Two-handed grasp types are reported as
+infeasible: the robot has one arm.
+
+The phase takes the World and the template store and does no file IO; it empties the World's
+simulation (planning and every lift start from a fresh state, so a seed gives the same plan).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from pregrasp_cli.errors import InputError
+from pregrasp_cli.geometry import matrix_to_pose
+from pregrasp_cli.model import GraspType, Pose
+from pregrasp_cli.phases.context import Trial
+from pregrasp_cli.phases.grasp_lift import FINGER_TORQUE, lift_test
+from pregrasp_cli.phases.grasp_sampling import GraspSample, GraspSampler, sample_specs
+from pregrasp_cli.phases.poses import arm_ready
+from pregrasp_cli.quality import DEFAULT_MU, evaluate_grasp
+from pregrasp_cli.sim import silence_stdout
+
+MAX_LEVEL = 2  # refinement levels 0..MAX_LEVEL
+BATCH = 24  # samples adapted before the stable ones are ranked and lift-tested
+MAX_LIFTS = 3  # lift tests per batch
+DIRECT_TIME_CAP = 20.0  # s per grasp type (A9, Part C item 19)
+
+
+def _point_in_polygon(x: float, y: float, poly) -> bool:
+    inside = False
+    n = len(poly)
+    for i in range(n):
+        (x1, y1), (x2, y2) = poly[i], poly[(i + 1) % n]
+        if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
+            inside = not inside
+    return inside
+
+
+def feasible_grasp_types(store, category: str, preshape: str | None, object_xy) -> tuple[list[str], str]:
+    """``G_F`` (Eq. 6) and how it was found.
+
+    The grasp types the preshape allows (all of the category's, without a preshape) that a
+    manipulation of the category lists as feasible in its final region, taking the manipulations
+    whose region (robot frame = world frame for the default scene) contains ``object_xy`` first;
+    when no region contains the object, every manipulation's list is used.
+    """
+    manips = store.manipulations(category)
+    allowed = None
+    if preshape is not None:
+        allowed = list(store.get("preshape", preshape).grasp_types)
+    holding = [m for m in manips if _point_in_polygon(float(object_xy[0]), float(object_xy[1]),
+                                                      m.final_region.polygon)]
+    used = holding or manips
+    in_f = list(dict.fromkeys(g for m in used for g in m.grasp_types))
+    names = [g for g in (allowed if allowed is not None else in_f) if g in in_f]
+    how = (f"preshape {preshape!r} grasp types" if preshape else f"category {category!r}") + \
+        (f" feasible in {', '.join(m.name for m in holding)}" if holding
+         else " (the object is in no final region of the category: all its manipulations' types)")
+    return names, how
+
+
+def _contact_dicts(sample: GraspSample) -> list[dict[str, Any]]:
+    return [c.to_dict() for c in sample.contacts]
+
+
+def _quality_dict(q) -> dict[str, Any]:
+    return {"l1": q.epsilon_l1, "linf": q.epsilon_linf, "linf_exact": q.linf_exact, "volume": q.volume,
+            "reason": q.reason}
+
+
+def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], *, seed: int = 0,
+               mu: float = DEFAULT_MU, finger_torque: float = FINGER_TORQUE, max_level: int = MAX_LEVEL,
+               time_cap: float | None = None) -> dict[str, Any]:
+    """Try ``grasps`` in order; the first force-closure grasp that passes the lift wins.
+
+    Returns the ``grasp`` section (conventions.md) with ``tried`` (per type: reason, samples,
+    refinements, stable samples, lifts, seconds) and ``success`` / ``reason``.
+    """
+    obj = trial.obj
+    tried: list[dict[str, Any]] = []
+    winner = None
+    t_start = time.perf_counter()
+    for grasp in grasps:
+        entry: dict[str, Any] = {"grasp_type": grasp.name, "samples": 0, "refinements": 0, "stable": 0,
+                                 "lifts": 0, "seconds": 0.0}
+        tried.append(entry)
+        if grasp.bimanual:
+            entry["reason"] = "infeasible for this robot: a two-handed grasp type, the robot has one arm"
+            continue
+        if grasp.hand != world.hand.name:
+            entry["reason"] = f"infeasible: template for hand {grasp.hand!r}, robot has {world.hand.name!r}"
+            continue
+        t0 = time.perf_counter()
+        found, reasons = _plan_one(world, trial, object_pose, grasp, entry, seed=seed, mu=mu,
+                                   finger_torque=finger_torque, max_level=max_level, time_cap=time_cap, t0=t0)
+        entry["seconds"] = time.perf_counter() - t0
+        if found is not None:
+            entry["reason"] = "force closure and lift passed"
+            winner = found
+            break
+        top = sorted(reasons.items(), key=lambda kv: -kv[1])[:3]
+        entry["reason"] = "no stable lifted grasp: " + "; ".join(f"{k} x{v}" for k, v in top)
+    section: dict[str, Any] = {"tried": tried, "seconds": time.perf_counter() - t_start,
+                               "friction": {"metric_mu": mu, "hand_object": trial.scene.friction.hand_object,
+                                            "object_table": trial.scene.friction.object_table},
+                               "object_pose": object_pose.to_dict()}
+    if winner is None:
+        section.update(success=False, grasp_type=None, force_closure=False,
+                       reason="no force-closure grasp passed the lift test")
+        return section
+    sample, lift = winner
+    q = sample.quality
+    section.update(success=True, reason="force closure and lift passed", grasp_type=sample.grasp_type,
+                   hand_pose=matrix_to_pose(sample.hand_pose).to_dict(), joints=sample.joints.to_dict(),
+                   contacts=_contact_dicts(sample), force_closure=q.force_closure,
+                   epsilon=_quality_dict(q), lift_test=lift.to_dict(),
+                   sample={"level": sample.level, "index": sample.index, "roll": sample.roll,
+                           "tilt": sample.tilt, "offset": list(sample.offset)})
+    return section
+
+
+def _setup(world, trial: Trial, object_pose: Pose) -> int:
+    world.reset_simulation()
+    obj = trial.obj
+    body = world.add_object(obj.mesh, obj.spec.mass, object_pose, name=obj.name, friction=obj.spec.friction,
+                            visual=False)
+    world.set_joints(arm_ready(world))
+    return body
+
+
+def _plan_one(world, trial, object_pose, grasp, entry, *, seed, mu, finger_torque, max_level, time_cap, t0):
+    """Levels of samples for one grasp type; returns ((sample, lift) or None, reason counts)."""
+    obj = trial.obj
+    reasons: dict[str, int] = {}
+    rng = np.random.default_rng([int(seed), sum(map(ord, grasp.name))])
+    for level in range(max_level + 1):
+        entry["refinements"] = level
+        specs = sample_specs(level, rng)
+        for start in range(0, len(specs), BATCH):
+            if time_cap is not None and time.perf_counter() - t0 > time_cap:
+                reasons[f"time cap {time_cap:g} s"] = 1
+                return None, reasons
+            body = _setup(world, trial, object_pose)
+            sampler = GraspSampler(world, body, object_pose, obj.mesh.vertices, obj.mesh.center_mass, mu,
+                                   arm_ready(world))
+            with silence_stdout():  # pybullet warns on the C-level stdout (non-unit joint axes)
+                batch = [sampler.adapt(grasp, level, start + i, s) for i, s in enumerate(specs[start:start + BATCH])]
+            entry["samples"] += len(batch)
+            for s in batch:
+                key = s.reason.split(":")[0]
+                reasons[key] = reasons.get(key, 0) + 1
+            stable = sorted((s for s in batch if s.stable), key=lambda s: -s.epsilon)
+            entry["stable"] += len(stable)
+            for s in stable[:MAX_LIFTS]:
+                entry["lifts"] += 1
+                with silence_stdout():
+                    lift = lift_test(world, obj, object_pose, grasp, s.joints, finger_torque=finger_torque,
+                                     seed=seed)
+                if lift.passed:
+                    # the full quality (with Linf) of the winner only: Linf costs 10-20 ms
+                    s.quality = evaluate_grasp(s.contacts, mu=mu, center=sampler.center,
+                                               vertices=sampler.vertices_world, linf=True)
+                    return (s, lift), reasons
+                key = f"lift failed ({lift.reason.split(' (')[0]})"
+                reasons[key] = reasons.get(key, 0) + 1
+    return None, reasons
+
+
+def grasp_phase(world, store, trial: Trial, object_pose: Pose, *, category: str, preshape: str | None = None,
+                seed: int = 0, mu: float = DEFAULT_MU, finger_torque: float = FINGER_TORQUE,
+                max_level: int = MAX_LEVEL) -> dict[str, Any]:
+    """The context grasp planner: ``G_F`` of ``preshape`` at ``object_pose``, ranked by the templates' order."""
+    names, how = feasible_grasp_types(store, category, preshape, object_pose.position[:2])
+    if not names:
+        return {"success": False, "reason": f"G_F is empty ({how})", "grasp_types": [], "tried": [],
+                "grasp_types_source": how, "mode": "context", "force_closure": False, "grasp_type": None}
+    section = plan_types(world, trial, object_pose, store.grasp_types(names), seed=seed, mu=mu,
+                         finger_torque=finger_torque, max_level=max_level)
+    section.update(mode="context", grasp_types=names, grasp_types_source=how, category=category,
+                   preshape=preshape)
+    return section
+
+
+def direct_grasp(world, store, trial: Trial, object_pose: Pose, *, seed: int = 0, mu: float = DEFAULT_MU,
+                 time_cap: float = DIRECT_TIME_CAP, finger_torque: float = FINGER_TORQUE,
+                 max_level: int = MAX_LEVEL) -> dict[str, Any]:
+    """The context-free baseline (A9, Part C item 14): every grasp type in seeded random order."""
+    if not time_cap > 0:
+        raise InputError(f"must be > 0, got {time_cap}", field="--time-cap")
+    grasps = [g for g in store.grasp_types() if g.hand == world.hand.name or g.bimanual]
+    order = np.random.default_rng(int(seed)).permutation(len(grasps))
+    grasps = [grasps[i] for i in order]
+    section = plan_types(world, trial, object_pose, grasps, seed=seed, mu=mu, finger_torque=finger_torque,
+                         max_level=max_level, time_cap=time_cap)
+    section.update(mode="direct", grasp_types=[g.name for g in grasps], time_cap=time_cap,
+                   grasp_types_source="all grasp types, seeded random order (context-free baseline)")
+    return section
+
+
+def _category_of(plan: dict[str, Any], source: str) -> str:
+    category = (plan.get("adapt") or {}).get("category") or (plan.get("classify") or {}).get("category")
+    if not isinstance(category, str):
+        raise InputError("missing (no category in the adapt or classify section)", file=source,
+                         field="classify.category")
+    return category
+
+
+def _finish(plan: dict[str, Any], section: dict[str, Any], seconds: float) -> dict[str, Any]:
+    from pregrasp_cli.planio import advance  # same layer below phases
+
+    out = advance(plan, "grasp")
+    out.setdefault("timings", {})["grasp"] = seconds
+    out["grasp"] = section
+    out["result"] = {"success": bool(section["success"]), "reason": section["reason"]}
+    return out
+
+
+def grasp_plan(plan: dict[str, Any], source: str, world, store, trial: Trial, *, seed: int | None = None,
+               **options) -> dict[str, Any]:
+    """A slide plan -> the grasp plan (a new dict): :func:`grasp_phase` at ``slide.object_pose_final``."""
+    slide = plan.get("slide")
+    if not isinstance(slide, dict) or "object_pose_final" not in slide:
+        raise InputError("missing: run slide first (need slide.object_pose_final)", file=source,
+                         field="slide.object_pose_final")
+    pose = Pose.from_dict(slide["object_pose_final"], file=source, where="slide.object_pose_final")
+    candidates = (plan.get("adapt") or {}).get("candidates") or []
+    k = slide.get("candidate", 0) if isinstance(slide.get("candidate"), int) else 0
+    preshape = candidates[k].get("preshape") if k < len(candidates) else None
+    t0 = time.perf_counter()
+    section = grasp_phase(world, store, trial, pose, category=_category_of(plan, source), preshape=preshape,
+                          seed=int(plan.get("seed", 0) if seed is None else seed), **options)
+    section["in_final_region"] = slide.get("in_final_region")
+    return _finish(plan, section, time.perf_counter() - t0)
+
+
+def direct_plan(plan: dict[str, Any], world, store, trial: Trial, pose: Pose, *, seed: int = 0,
+                **options) -> dict[str, Any]:
+    """Any plan (or a fresh envelope) -> a grasp plan of the direct baseline at ``pose``."""
+    t0 = time.perf_counter()
+    section = direct_grasp(world, store, trial, pose, seed=seed, **options)
+    return _finish(plan, section, time.perf_counter() - t0)

@@ -1,0 +1,125 @@
+"""The lift test in physics (issue "Phase 4: grasp"; pybullet-notes "Contact and friction").
+
+From a fresh physics state (``World.reset_simulation`` and the object added again at its pose, so
+the result depends on nothing tried before): the robot is set to the grasp configuration, the
+fingers squeeze with bounded joint torques (position control towards a target beyond the contact
+configuration, with a force limit = the torque bound), the arm lifts the palm by ``LIFT_HEIGHT``
+along world z (joint-space interpolation between two IK solutions, position control) and holds for
+``HOLD_TIME``. The test passes when the object's pose in the palm frame moved less than
+``MAX_DISPLACEMENT`` between the end of the squeeze and the end of the hold, and the object rose.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pregrasp_cli.geometry import invert, pose_to_matrix, rotation_angle
+from pregrasp_cli.model import GraspType, JointState, Pose
+from pregrasp_cli.sim import TIME_STEP
+
+LIFT_HEIGHT = 0.10  # m
+HOLD_TIME = 1.0  # s
+SQUEEZE_TIME = 0.25  # s
+LIFT_TIME = 0.5  # s
+MAX_DISPLACEMENT = 0.01  # m
+FINGER_TORQUE = 0.8  # N m per hand joint (0.3-1.0 held in the measured prototype)
+SQUEEZE = 0.3  # rad beyond the contact configuration, towards joints_closed
+ARM_FORCE = 500.0  # N m per arm joint
+
+
+@dataclass(frozen=True)
+class LiftResult:
+    """Outcome of :func:`lift_test` (displacements in metres / radians)."""
+
+    passed: bool
+    object_displacement: float
+    object_rotation: float
+    object_rise: float
+    hand_rise: float
+    finger_torque: float
+    reason: str
+
+    def to_dict(self) -> dict:
+        return {"passed": self.passed, "object_displacement": self.object_displacement,
+                "object_rotation": self.object_rotation, "object_rise": self.object_rise,
+                "hand_rise": self.hand_rise, "finger_torque": self.finger_torque,
+                "lift_height": LIFT_HEIGHT, "hold_time": HOLD_TIME, "max_displacement": MAX_DISPLACEMENT,
+                "reason": self.reason}
+
+
+def squeeze_targets(grasp: GraspType, joints: JointState, hand_joints) -> dict[str, float]:
+    """Hand joint targets ``SQUEEZE`` rad beyond the grasp joints, along open -> closed."""
+    q = joints.as_map()
+    q_open, q_closed = grasp.joints_open.as_map(), grasp.joints_closed.as_map()
+    out = {}
+    for n in hand_joints:
+        direction = np.sign(q_closed.get(n, q[n]) - q_open.get(n, q[n]))
+        out[n] = q[n] + SQUEEZE * direction
+    return out
+
+
+def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointState, *,
+              finger_torque: float = FINGER_TORQUE, seed: int = 0) -> LiftResult:
+    """Run the lift test for one grasp on ``world`` (its simulation is reset first).
+
+    Parameters
+    ----------
+    world : pregrasp_cli.sim.World
+        The World; emptied and rebuilt, then left with the robot and the object after the lift.
+    obj : pregrasp_cli.assets.LoadedObject
+        The object (mesh, mass, friction).
+    object_pose : Pose
+        The object's pose when grasped.
+    grasp : GraspType
+        The template (for the squeeze direction).
+    joints : JointState
+        Arm and hand joints of the grasp.
+    finger_torque : float
+        Force limit (N m) of every hand joint motor.
+    seed : int
+        Seed of the IK restarts for the lifted pose.
+    """
+    world.reset_simulation()
+    body = world.add_object(obj.mesh, obj.spec.mass, object_pose, name=obj.name, friction=obj.spec.friction,
+                            visual=False)
+    world.set_joints(joints)
+    palm = world.hand.palm_link
+    arm, hand = world.arm_joint_names, world.hand_joint_names
+    q = joints.as_map()
+    q_arm0 = {n: q[n] for n in arm}
+    T_palm0 = world.link_pose(palm)
+    T_lift = T_palm0.copy()
+    T_lift[2, 3] += LIFT_HEIGHT
+    ik = world.arm_ik(palm, T_lift, seed=JointState(tuple(arm), tuple(q_arm0.values())), max_tries=4, rng=seed)
+    if not ik.success:
+        return LiftResult(False, float("nan"), float("nan"), 0.0, 0.0, finger_torque,
+                          f"lifted pose unreachable: {ik.reason}")
+    q_arm1 = ik.joints.as_map()
+    world.set_joints(joints)
+    world.drive_joints(q_arm0, ARM_FORCE)
+    world.drive_joints(squeeze_targets(grasp, joints, hand), finger_torque)
+    world.step(int(round(SQUEEZE_TIME / TIME_STEP)))
+    T_obj_start = pose_to_matrix(world.object_pose(body))
+    T_palm_obj0 = invert(world.link_pose(palm)) @ T_obj_start
+    n_lift = int(round(LIFT_TIME / TIME_STEP))
+    for k in range(1, n_lift + 1):
+        a = k / n_lift
+        world.drive_joints({n: (1 - a) * q_arm0[n] + a * q_arm1[n] for n in arm}, ARM_FORCE)
+        world.step(1)
+    world.step(int(round(HOLD_TIME / TIME_STEP)))
+    T_palm = world.link_pose(palm)
+    T_obj = pose_to_matrix(world.object_pose(body))
+    T_palm_obj = invert(T_palm) @ T_obj
+    disp = float(np.linalg.norm(T_palm_obj[:3, 3] - T_palm_obj0[:3, 3]))
+    rot = float(rotation_angle(T_palm_obj[:3, :3], T_palm_obj0[:3, :3]))
+    obj_rise = float(T_obj[2, 3] - T_obj_start[2, 3])
+    hand_rise = float(T_palm[2, 3] - T_palm0[2, 3])
+    if hand_rise < 0.8 * LIFT_HEIGHT:
+        reason = f"the arm did not lift the hand (rose {hand_rise:.3f} m)"
+    elif disp > MAX_DISPLACEMENT:
+        reason = f"object moved {disp:.3f} m in the hand (> {MAX_DISPLACEMENT} m)"
+    else:
+        reason = "held"
+    return LiftResult(reason == "held", disp, rot, obj_rise, hand_rise, float(finger_torque), reason)

@@ -1,0 +1,305 @@
+"""Arm trajectories (method.md A4 "Trajectory"): collision-free joint-space paths between phases.
+
+Segments of the ``trajectory`` section (conventions.md): home -> start of the slide, end of the
+slide -> grasp (:func:`plan_segment`, RRT-Connect + shortcutting from :mod:`pregrasp_cli.motion`)
+and grasp -> lift (:func:`plan_lift`). Every segment's consecutive waypoints differ by at most
+``RESOLUTION`` (0.05 rad) in every joint, every waypoint lies within the joint limits and was
+collision-checked by ``World.collision_fn``.
+
+Joints planned: the arm joints, plus the hand joints whose values differ between start and goal
+(not the ones coupled to a planned master, which follow it). Those hand joints are sampled only
+between their start and goal values, so the hand changes its shape monotonically within that box
+while the arm moves; every other joint stays at its start value.
+
+The manipulated object (``object_body``) touches the hand at the slide's ends and at the grasp. A
+configuration is valid if nothing penetrates deeper than ``MAX_PENETRATION``; close to an end that
+itself touches the object (within ``CONTACT_RADIUS`` rad, max-norm) the object may be penetrated by
+up to ``CONTACT_TOLERANCE``, so that the hand can leave or reach a contact. With ``attached`` the
+object moves with the palm link and the same allowance holds for it against the table.
+
+Lift (a choice, as the issue allows): a straight vertical Cartesian path of the palm, solved by arm
+IK at 1 cm steps (each seeded with the previous answer, orientation kept), interpolated to
+``RESOLUTION`` and checked with the object attached to the palm; the object may rest on the table
+during the first step. A vertical lift is what the grasp phase's lift test simulates, and it
+cannot drag the object over the table the way a free-space path could.
+
+Determinism: each segment's random stream is ``default_rng([seed, crc32(name)])``; all loops are
+bounded by counts, so the same world, inputs and seed give the same waypoints (``max_time`` is a
+safety cap; a segment stopped by it says so in ``reason``). The wall time is kept out of
+``to_dict`` unless asked for (it belongs in the plan's ``timings``).
+"""
+
+from __future__ import annotations
+
+import time
+import zlib
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from pregrasp_cli import constants, motion
+from pregrasp_cli.errors import InputError
+from pregrasp_cli.model import JointState
+from pregrasp_cli.sim import silence_stdout
+
+RESOLUTION = motion.RESOLUTION  # rad
+CONTACT_RADIUS = 0.15  # rad (max-norm) around an end that touches the object
+CONTACT_TOLERANCE = 0.01  # m of penetration of the object allowed there
+LIFT_HEIGHT = 0.10  # m
+LIFT_STEP = 0.01  # m between IK solutions of the lift
+LIFT_MAX_JUMP = 0.25  # rad: larger joint change between two lift IK solutions = a branch flip
+#: Home of the kuka iiwa when the scene gives none: the palm about 0.44 m above the table top at
+#: x = 0.54 m, y = 0, facing down; with the hand's joints at 0 (clipped to the limits, an open hand)
+#: it is collision-free on the bundled scene (tests/test_motion.py checks it).
+DEFAULT_HOME_ARM = (0.0, 0.3, 0.0, -1.7, 0.0, 1.1, 0.0)
+
+
+@dataclass(frozen=True)
+class TrajectorySegment:
+    """One segment of the ``trajectory`` section.
+
+    Attributes
+    ----------
+    name : str
+    waypoints : tuple of JointState
+        Arm and hand joints (``World.joint_names``), start to goal; empty on failure.
+    success : bool
+    reason : str
+        Empty on success.
+    iterations : int
+        RRT-Connect iterations (0: the straight path was free; the lift: IK steps).
+    raw_length, smoothed_length : float
+        rad, joint-space length of the planner's path before and after shortcutting.
+    collision_checks : int
+    time : float
+        s of wall time (only in ``to_dict(include_time=True)``).
+    planner : str
+        ``rrt_connect`` or ``cartesian_lift``.
+    seed : int
+    """
+
+    name: str
+    waypoints: tuple[JointState, ...]
+    success: bool
+    reason: str
+    iterations: int
+    raw_length: float
+    smoothed_length: float
+    collision_checks: int
+    time: float
+    planner: str
+    seed: int
+
+    def to_dict(self, *, include_time: bool = False) -> dict[str, Any]:
+        stats = {"algorithm": self.planner, "seed": self.seed, "iterations": self.iterations,
+                 "raw_length": self.raw_length, "smoothed_length": self.smoothed_length,
+                 "collision_checks": self.collision_checks, "resolution": RESOLUTION,
+                 "success": self.success, "reason": self.reason}
+        if include_time:
+            stats["time"] = self.time
+        return {"name": self.name, "success": self.success, "reason": self.reason,
+                "waypoints": [w.to_dict() for w in self.waypoints], "planner": stats}
+
+
+def home_configuration(world) -> JointState:
+    """``scene.robot.home`` completed with the current values of joints it leaves out, else the default.
+
+    The default is ``DEFAULT_HOME_ARM`` for the arm (a 7-joint arm) and 0 clipped to the limits for
+    every hand joint, with the hand's couplings applied.
+    """
+    home = world.scene.robot.home
+    if home is not None:
+        values = world.get_joints().as_map()
+        values.update(world.couple(home.as_map()))
+        return JointState.from_map({n: values[n] for n in world.joint_names})
+    arm = world.arm_joint_names
+    if len(arm) != len(DEFAULT_HOME_ARM):
+        raise InputError(f"no default home for a {len(arm)}-joint arm: set robot.home in the scene", field="robot.home")
+    limits = world.joint_limits()
+    values = {n: float(np.clip(0.0, lo, hi)) for n, (lo, hi) in zip(world.joint_names, limits)}
+    values.update(zip(arm, DEFAULT_HOME_ARM))
+    values = world.couple(values)
+    return JointState.from_map({n: values[n] for n in world.joint_names})
+
+
+def _rng(seed: int, name: str) -> np.random.Generator:
+    return np.random.default_rng([int(seed) & 0xFFFFFFFF, zlib.crc32(name.encode())])
+
+
+def _full(world, state: JointState, base: dict[str, float], field: str) -> dict[str, float]:
+    values = dict(base)
+    for n, q in state.as_map().items():
+        world._index(n, field)  # InputError for an unknown joint
+        values[n] = float(q)
+    return values
+
+
+def _failed(name: str, reason: str, planner: str, seed: int, t0: float, checks: int = 0,
+            iterations: int = 0) -> TrajectorySegment:
+    return TrajectorySegment(name, (), False, reason, iterations, 0.0, 0.0, checks, time.perf_counter() - t0,
+                             planner, int(seed))
+
+
+class _Validity:
+    """Strict collision check, relaxed for the manipulated object (and the table when it is held) near contact ends."""
+
+    def __init__(self, world, names, *, object_body, attached, tol):
+        palm = world.hand.palm_link if world.hand is not None else world.flange
+        hold = (object_body, palm) if attached else None
+        relax = {object_body: CONTACT_TOLERANCE} if object_body is not None else {}
+        if attached:
+            relax[world.table] = CONTACT_TOLERANCE
+        self.strict = world.collision_fn(names, attached=hold, tol=tol)
+        self.relaxed = world.collision_fn(names, attached=hold, tol=tol, body_tol=relax) if relax else None
+        self.contact_ends: list[np.ndarray] = []
+
+    def note_end(self, q: np.ndarray) -> None:
+        if self.relaxed is not None and self.strict(q) and not self.relaxed(q):
+            self.contact_ends.append(np.asarray(q, dtype=float))
+
+    def __call__(self, q: np.ndarray) -> bool:
+        if not self.strict(q):
+            return True
+        return any(np.max(np.abs(q - e)) <= CONTACT_RADIUS for e in self.contact_ends) and not self.relaxed(q)
+
+
+def plan_segment(world, start: JointState, goal: JointState, *, seed: int, name: str, max_time: float = 0.5,
+                 object_body: int | None = None, attached: bool = False,
+                 max_iterations: int = motion.MAX_ITERATIONS, tol: float = constants.MAX_PENETRATION
+                 ) -> TrajectorySegment:
+    """A collision-free joint-space path from ``start`` to ``goal`` by RRT-Connect and shortcutting.
+
+    ``start`` / ``goal`` may name any subset of the robot's joints (the rest take the World's current
+    values). Objects are where the World has them now. ``object_body`` is the manipulated object (see
+    the module notes); with ``attached`` it is held by the palm from its current pose relative to
+    the palm at ``start``. Never raises for an infeasible query: ``success`` is False with a
+    reason. The World's joints and the object's pose are put back afterwards.
+    """
+    t0 = time.perf_counter()
+    if attached and object_body is None:
+        raise InputError("attached needs object_body", field="attached")
+    saved = world.get_joints()
+    held_pose = world.object_pose(object_body) if attached else None
+    current = saved.as_map()
+    s_map = _full(world, start, current, "start")
+    g_map = _full(world, goal, current, "goal")
+    followers = {c.joint for c in world._couplings}
+    hand = [n for n in world.hand_joint_names if abs(s_map[n] - g_map[n]) > 1e-9 and n not in followers]
+    names = list(world.arm_joint_names) + hand
+    limits = world.joint_limits(names)
+    for k, n in enumerate(hand, start=len(world.arm_joint_names)):
+        limits[k] = (min(s_map[n], g_map[n]), max(s_map[n], g_map[n]))
+    for label, m in (("start", s_map), ("goal", g_map)):
+        if not world.within_limits(m):
+            bad = next(n for n, q in m.items() if not world.within_limits({n: q}))
+            return _failed(name, f"{label} outside the joint limits ({bad} = {m[bad]:.4f})", "rrt_connect", seed, t0)
+    q_start = np.array([s_map[n] for n in names])
+    q_goal = np.array([g_map[n] for n in names])
+    try:
+        world.set_joints(s_map, couple=False)
+        validity = _Validity(world, names, object_body=object_body, attached=attached, tol=tol)
+        validity.note_end(q_start)
+        validity.note_end(q_goal)
+        result = motion.plan_path(q_start, q_goal, validity, limits[:, 0], limits[:, 1], rng=_rng(seed, name),
+                                  max_iterations=max_iterations, max_time=max_time)
+    finally:
+        world.set_joints(saved, couple=False)
+        if held_pose is not None:
+            world.set_object_pose(object_body, held_pose)
+    if not result.success:
+        return _failed(name, result.reason, "rrt_connect", seed, t0, result.checks, result.iterations)
+    waypoints = _states(world, names, result.path, s_map, g_map)
+    return TrajectorySegment(name, waypoints, True, "", result.iterations, result.raw_length, result.smoothed_length,
+                             result.checks, time.perf_counter() - t0, "rrt_connect", int(seed))
+
+
+def _states(world, names: list[str], path: np.ndarray, s_map: dict[str, float],
+            g_map: dict[str, float]) -> tuple[JointState, ...]:
+    """Dense (n, d) path over ``names`` -> full JointStates (coupled joints follow; ends exact)."""
+    order = world.joint_names
+    out = []
+    for k, q in enumerate(path):
+        if k == 0 or k == len(path) - 1:
+            m = s_map if k == 0 else g_map
+        else:
+            m = dict(s_map)
+            m.update(zip(names, map(float, q)))
+            m = world.couple({n: m[n] for n in order})
+        out.append(JointState(order, tuple(float(m[n]) for n in order)))
+    return tuple(out)
+
+
+def plan_lift(world, grasp: JointState, *, seed: int, name: str = "grasp->lift", height: float = LIFT_HEIGHT,
+              step: float = LIFT_STEP, object_body: int | None = None, link: str | None = None,
+              tol: float = constants.MAX_PENETRATION) -> TrajectorySegment:
+    """Lift the palm (or ``link``) straight up by ``height`` m from ``grasp``, by arm IK every ``step`` m.
+
+    The hand keeps its grasp joints; ``object_body`` (if given) moves with the palm and is checked
+    against the table except during the first step. Fails (``success`` False) when IK misses a
+    step, jumps by more than ``LIFT_MAX_JUMP`` rad, leaves the limits or a waypoint collides.
+    """
+    t0 = time.perf_counter()
+    if not (height > 0 and step > 0):
+        raise InputError("height and step must be > 0", field="lift")
+    saved = world.get_joints()
+    held_pose = world.object_pose(object_body) if object_body is not None else None
+    g_map = _full(world, grasp, saved.as_map(), "grasp")
+    arm = list(world.arm_joint_names)
+    link = link or (world.hand.palm_link if world.hand is not None else world.scene.robot.flange_link)
+    rng = _rng(seed, name)
+    checks, n_steps = 0, int(np.ceil(height / step - 1e-9))
+    try:
+        world.set_joints(g_map, couple=False)
+        if not world.within_limits(g_map):
+            return _failed(name, "grasp configuration outside the joint limits", "cartesian_lift", seed, t0)
+        T0 = world.link_pose(link)
+        sparse = [np.array([g_map[n] for n in arm])]
+        with silence_stdout():  # calculateInverseKinematics may warn on the C-level stdout
+            reason = _lift_ik(world, link, T0, arm, sparse, n_steps, step, height, rng)
+        if reason:
+            return _failed(name, reason, "cartesian_lift", seed, t0, iterations=len(sparse))
+        dense = motion.interpolate_path(np.stack(sparse), RESOLUTION)
+        lower, upper = world.joint_limits(arm).T
+        hold = (object_body, link) if object_body is not None else None
+        strict = world.collision_fn(arm, attached=hold, tol=tol)
+        relaxed = world.collision_fn(arm, attached=hold, tol=tol, body_tol={world.table: CONTACT_TOLERANCE}) \
+            if hold is not None else strict
+        first = motion.steps_between(sparse[0], sparse[1], RESOLUTION)  # dense index of the first IK step
+        for i, q in enumerate(dense):
+            checks += 1
+            if not motion.within_limits(q, lower, upper):
+                return _failed(name, f"lift waypoint {i} outside the joint limits", "cartesian_lift", seed, t0, checks)
+            if (relaxed if i <= first else strict)(q):
+                return _failed(name, f"lift waypoint {i} in collision", "cartesian_lift", seed, t0, checks, n_steps)
+    finally:
+        world.set_joints(saved, couple=False)
+        if held_pose is not None:
+            world.set_object_pose(object_body, held_pose)
+    hand_map = {n: g_map[n] for n in world.joint_names if n not in arm}
+    order = world.joint_names
+    waypoints = tuple(JointState(order, tuple(float(dict(zip(arm, q), **hand_map)[n]) for n in order))
+                      for q in dense)
+    length = motion.path_length(dense)
+    return TrajectorySegment(name, waypoints, True, "", n_steps, length, length, checks,
+                             time.perf_counter() - t0, "cartesian_lift", int(seed))
+
+
+def _lift_ik(world, link: str, T0: np.ndarray, arm: list[str], sparse: list[np.ndarray], n_steps: int,
+             step: float, height: float, rng: np.random.Generator) -> str:
+    """Append one arm solution per lift step to ``sparse``; returns a failure reason or ''."""
+    for k in range(1, n_steps + 1):
+        T = T0.copy()
+        T[2, 3] += min(k * step, height)
+        ik = world.arm_ik(link, T, seed=JointState(tuple(arm), tuple(sparse[-1])), max_tries=1, rng=rng)
+        if not ik.success:
+            return f"lift IK failed at {min(k * step, height):.2f} m: {ik.reason}"
+        q = np.array(ik.joints.positions)
+        jump = float(np.max(np.abs(q - sparse[-1])))
+        if jump > LIFT_MAX_JUMP:
+            return f"lift IK jumped {jump:.3f} rad at {min(k * step, height):.2f} m"
+        sparse.append(q)
+    return ""
+
+
+__all__ = ["DEFAULT_HOME_ARM", "TrajectorySegment", "home_configuration", "plan_lift", "plan_segment"]

@@ -1,0 +1,108 @@
+"""Phase 4 (grasp): G_F, sampling levels, bimanual handling, the lift test and the CLI contract."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from pregrasp_cli import assets, constants
+from pregrasp_cli.cli import main
+from pregrasp_cli.phases.context import make_trial, open_world
+from pregrasp_cli.phases.grasp import direct_grasp, feasible_grasp_types, plan_types
+from pregrasp_cli.phases.grasp_lift import LIFT_HEIGHT, lift_test
+from pregrasp_cli.phases.grasp_sampling import sample_specs
+from pregrasp_cli.store import TemplateStore
+
+
+@pytest.fixture
+def store(tmp_env):
+    with TemplateStore.open(tmp_env["PREGRASP_DB"], seed=True) as s:
+        yield s
+
+
+@pytest.fixture
+def trial():
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    return make_trial(assets.load_object(constants.BUNDLED_OBJECTS / "stapler.obj"), scene)
+
+
+def test_feasible_types_follow_final_region_and_preshape(store):
+    names, how = feasible_grasp_types(store, "flat", None, (0.15, -0.2))
+    assert set(names) == {"edge_pinch", "prismatic_2_finger_pinch", "lateral_pinch"}
+    assert "flat_slide_to_edge" in how
+    pre = store.preshapes("flat")[0]
+    names_p, _ = feasible_grasp_types(store, "flat", pre.name, (0.15, -0.2))
+    assert set(names_p) <= set(pre.grasp_types) and set(names_p) <= set(names)
+    far, how_far = feasible_grasp_types(store, "heavy_box", None, (0.9, 0.9))
+    assert "no final region" in how_far and "medium_wrap" in far
+
+
+def test_sample_levels_refine_and_are_seeded():
+    a = sample_specs(1, np.random.default_rng(3))
+    b = sample_specs(1, np.random.default_rng(3))
+    assert a == b
+    assert len(sample_specs(0, np.random.default_rng(0))) == 4
+    assert len(a) == 8 * 3 * 9 > len(sample_specs(0, np.random.default_rng(0)))
+    assert a[0][2] == (0.0, 0.0)  # centre first
+
+
+def test_bimanual_types_are_reported_infeasible(store, trial):
+    world = open_world(trial)
+    try:
+        pose = assets.object_pose_on_table(trial.obj, trial.scene, 0.4, -0.2, 0.0)
+        grasps = store.grasp_types(["bimanual_side_squeeze", "bimanual_underside_lift"])
+        section = plan_types(world, trial, pose, grasps)
+    finally:
+        world.close()
+    assert section["success"] is False and section["force_closure"] is False
+    assert all("one arm" in t["reason"] and t["samples"] == 0 for t in section["tried"])
+
+
+def test_lift_fails_when_the_hand_holds_nothing(store, trial):
+    world = open_world(trial)
+    try:
+        from pregrasp_cli.phases.poses import arm_ready
+
+        pose = assets.object_pose_on_table(trial.obj, trial.scene, 0.45, -0.3, 0.0)
+        grasp = store.grasp_types(["tripod"])[0]
+        world.set_joints(grasp.joints_open)
+        world.set_joints(arm_ready(world))
+        result = lift_test(world, trial.obj, pose, grasp, world.get_joints())
+    finally:
+        world.close()
+    assert not result.passed
+    assert result.hand_rise > 0.8 * LIFT_HEIGHT
+    assert result.object_displacement > 0.05 and abs(result.object_rise) < 0.01
+
+
+def test_cli_direct_needs_pose(tmp_env, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["grasp", "--direct", str(constants.BUNDLED_OBJECTS / "cd.obj")])
+    assert exc.value.code == 2
+
+
+def test_cli_refuses_a_plan_without_slide(tmp_env, tmp_path, capsys):
+    bad = tmp_path / "p.json"
+    bad.write_text(json.dumps({"schema": "pregrasp.plan", "schema_version": 1, "phase": "classify", "seed": 0,
+                               "object": {}, "environment": {}, "robot": {}}))
+    with pytest.raises(SystemExit) as exc:
+        main(["grasp", str(bad)])
+    assert exc.value.code == 1
+    err = capsys.readouterr().err
+    assert "Error:" in err and "phase" in err
+
+
+@pytest.mark.slow
+def test_direct_baseline_on_a_cd_mid_table(store, tmp_env):
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    t = make_trial(assets.load_object(constants.BUNDLED_OBJECTS / "cd.obj"), scene)
+    world = open_world(t)
+    try:
+        pose = assets.object_pose_on_table(t.obj, scene, 0.5, -0.2, 0.0)
+        section = direct_grasp(world, store, t, pose, seed=1, time_cap=2.0, max_level=1)
+    finally:
+        world.close()
+    assert len(section["tried"]) == 12
+    assert section["success"] is False  # thin flat objects mid-table defeat the context-free planner
