@@ -1,0 +1,211 @@
+"""The phase commands: classify, adapt, slide, grasp."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from pregrasp_cli.cli.base import cli
+from pregrasp_cli.console import get_console
+
+
+# --------------------------------------------------------------------------------------------
+# classify: phase 1 (pregrasp_cli.phases.classify, pregrasp_cli.classifier)
+# --------------------------------------------------------------------------------------------
+
+
+@cli.command("classify")
+@click.argument("paths", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("-o", "--output", default="-", show_default=True,
+              help="A file (one object), a folder (one <object>.classify.json per object) or - for stdout "
+                   "(JSON Lines when there are several objects).")
+@click.option("--scene", "scene_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Scene YAML (default: the bundled table scene).")
+@click.option("--hand", default=None, help="Hand name or spec path (default: the scene's hand).")
+@click.option("--seed", type=click.IntRange(0, 2**32 - 1), default=0, show_default=True,
+              help="Seed of the classifier's training (and of the plan).")
+@click.option("--category", "force_category", default=None,
+              help="Force this category instead of the predicted one (misclassification experiment).")
+@click.option("--mass", type=float, default=None, help="Mass in kg for every object (overrides sidecars).")
+@click.option("--db", "db_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Template database file (default: $PREGRASP_DB, else created from the shipped templates).")
+def classify_cmd(paths, output, scene_path, hand, seed, force_category, mass, db_path) -> None:
+    """Classify meshes (MESH or DIR...) into categories; write one classify plan per object."""
+    from pregrasp_cli import assets, constants, planio
+    from pregrasp_cli.classifier import load_classifier
+    from pregrasp_cli.console import progress
+    from pregrasp_cli.phases.classify import check_category, classify_plan
+    from pregrasp_cli.phases.context import make_trial
+    from pregrasp_cli.store import TemplateStore
+
+    scene_file = scene_path or constants.DEFAULT_SCENE
+    scene = assets.load_scene(scene_file)
+    objects = assets.discover_objects(paths, mass=mass)
+    with TemplateStore.open(db_path) as store:
+        model = load_classifier(store, seed)
+    if force_category is not None:
+        check_category(model, force_category)
+    out = str(output)
+    to_folder = out != "-" and (len(objects) > 1 or Path(out).is_dir() or out.endswith(("/", "\\")))
+    if to_folder and (Path(out).is_file() or (not Path(out).is_dir() and Path(out).suffix.lower() == ".json")):
+        raise click.UsageError(f"-o {out}: {len(objects)} objects need a folder (or -), not a file")
+    plans = []
+    with progress("classify", len(objects)) as advance:
+        for obj in objects:
+            trial = make_trial(obj, scene, scene_path=scene_file, hand=hand, seed=seed)
+            plan = classify_plan(trial, model, force_category=force_category)
+            if to_folder:
+                planio.write_plan(plan, Path(out) / f"{obj.name}.classify.json")
+            plans.append(plan)
+            advance()
+    if out == "-":
+        if len(plans) == 1:
+            planio.write_plan(plans[0], "-")
+        else:
+            planio.write_plans_stdout(plans)
+    elif not to_folder:
+        planio.write_plan(plans[0], out)
+    from rich.table import Table
+
+    table = Table(title=f"classify (model: {model.source}, {len(model.examples)} examples, seed {seed})")
+    for column in ("object", "category", "p", "label"):
+        table.add_column(column)
+    for plan in plans:
+        c = plan["classify"]
+        mark = " (forced)" if c["forced"] else ""
+        table.add_row(plan["object"]["name"], c["category"] + mark, f"{c['probabilities'][c['predicted']]:.2f}",
+                      plan["object"]["category_label"] or "")
+    get_console().print(table)
+
+
+# --------------------------------------------------------------------------------------------
+# adapt: phase 2 of the method (pregrasp_cli.phases.adapt)
+# --------------------------------------------------------------------------------------------
+
+
+@cli.command("adapt")
+@click.argument("plan_path", metavar="CLASSIFY.json|-")
+@click.option("--scene", "scene_path", type=click.Path(dir_okay=False), default=None,
+              help="Scene YAML replacing the plan's scene.")
+@click.option("--pose", default=None, help="Initial object pose x,y,yaw (m, m, rad) on the table.")
+@click.option("--pose-index", type=int, default=None, help="Take the K-th seeded reachable placement of the scene.")
+@click.option("--top-k", type=int, default=4, show_default=True, help="Candidates adapted fully after the ranking.")
+@click.option("--qp-threshold", type=float, default=0.6, show_default=True,
+              help="Pass mark as a fraction of the maximum Qp.")
+@click.option("--db", "db_path", type=click.Path(dir_okay=False), default=None, help="Template database file.")
+@click.option("-o", "--output", default="-", show_default=True, help="Output plan file, or - for stdout.")
+def adapt_command(plan_path, scene_path, pose, pose_index, top_k, qp_threshold, db_path, output) -> None:
+    """Starting poses, finger adaptation and Qp for a classified object (writes phase `adapt`)."""
+    from pregrasp_cli.errors import NoFeasiblePlan
+    from pregrasp_cli.phases.adapt import AdaptConfig, adapt_plan
+    from pregrasp_cli.planio import read_plan, write_plan
+    from pregrasp_cli.qp import QpWeights
+    from pregrasp_cli.store import TemplateStore
+
+    if pose is not None and pose_index is not None:
+        raise click.UsageError("give --pose or --pose-index, not both")
+    config = AdaptConfig(top_k=top_k, weights=QpWeights(threshold_fraction=qp_threshold))
+    source = "<stdin>" if plan_path == "-" else plan_path
+    plan = read_plan(plan_path, phases=("classify", "adapt", "plan"))
+    with TemplateStore.open(db_path) as store:
+        out = adapt_plan(plan, source, store, scene_path=scene_path, pose=pose, pose_index=pose_index, config=config)
+    write_plan(out, output)
+    n = out["adapt"]["counts"]
+    get_console().print(f"adapt: {n['candidates']} candidates, {n['reachable']} reachable, {n['adapted']} adapted, "
+                        f"{n['passed']} passed")
+    if not out["result"]["success"]:
+        raise NoFeasiblePlan(out["result"]["reason"], file=None if output == "-" else output)
+
+
+# --------------------------------------------------------------------------------------------
+# slide: phase 3 (pregrasp_cli.phases.slide)
+# --------------------------------------------------------------------------------------------
+
+
+@cli.command("slide")
+@click.argument("plan_path", metavar="ADAPT.json|-", type=click.Path(path_type=Path, allow_dash=True))
+@click.option("-o", "--output", default="-", show_default=True, help="Output plan file, or - for stdout.")
+@click.option("--db", "db_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Template database file (default: $PREGRASP_DB, else created from the shipped templates).")
+def slide_cmd(plan_path, output, db_path) -> None:
+    """Slide the object into its final region F (reads an adapt plan, writes phase `slide`)."""
+    from pregrasp_cli import planio
+    from pregrasp_cli.phases.context import open_world, trial_from_plan
+    from pregrasp_cli.phases.slide import slide_plan
+    from pregrasp_cli.store import TemplateStore
+
+    source = "<stdin>" if str(plan_path) == "-" else str(plan_path)
+    plan = planio.read_plan(plan_path, phases=("adapt",))
+    trial = trial_from_plan(plan, source)
+    with TemplateStore.open(db_path) as store, open_world(trial) as world, open_world(trial) as physics:
+        out = slide_plan(plan, world, physics, store, source=source)
+    planio.write_plan(out, output)
+    s = out["slide"]
+    get_console().print(f"slide: {out['result']['reason']} (contact {s['contact_fraction']:.0%}, "
+                        f"{len(s['trials'])} targets)", markup=False)
+
+
+# --------------------------------------------------------------------------------------------
+# grasp: phase 4 of the method (pregrasp_cli.phases.grasp) and the direct-grasp baseline
+# --------------------------------------------------------------------------------------------
+
+
+@cli.command("grasp")
+@click.argument("plan_path", metavar="SLIDE.json|-|CLASSIFY.json|MESH")
+@click.option("--direct", is_flag=True,
+              help="Context-free baseline (method.md A9): every grasp type in seeded random order at --pose.")
+@click.option("--pose", default=None, help="With --direct: object pose x,y,yaw (m, m, rad) on the table.")
+@click.option("--time-cap", type=float, default=20.0, show_default=True,
+              help="With --direct: seconds per grasp type.")
+@click.option("--seed", type=click.IntRange(0, 2**32 - 1), default=None,
+              help="Seed (default: the plan's seed, 0 for a mesh).")
+@click.option("--scene", "scene_path", type=click.Path(dir_okay=False), default=None,
+              help="With --direct and a mesh: scene YAML (default: the bundled table scene).")
+@click.option("--db", "db_path", type=click.Path(dir_okay=False), default=None, help="Template database file.")
+@click.option("-o", "--output", default="-", show_default=True, help="Output plan file, or - for stdout.")
+def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, output) -> None:
+    """Final grasp with G_F after a slide (writes phase `grasp`); --direct: the context-free baseline."""
+    from pregrasp_cli import assets, constants
+    from pregrasp_cli.errors import NoFeasiblePlan
+    from pregrasp_cli.phases.context import envelope_sections, make_trial, open_world, trial_from_plan
+    from pregrasp_cli.phases.grasp import direct_plan, grasp_plan
+    from pregrasp_cli.phases.poses import parse_pose
+    from pregrasp_cli.planio import new_plan, read_plan, write_plan
+    from pregrasp_cli.store import TemplateStore
+
+    source = "<stdin>" if plan_path == "-" else plan_path
+    if not direct:
+        if pose is not None:
+            raise click.UsageError("--pose needs --direct (the context planner grasps where the slide left the object)")
+        plan = read_plan(plan_path, phases=("slide", "grasp", "plan"))
+        trial = trial_from_plan(plan, source)
+        with TemplateStore.open(db_path) as store, open_world(trial) as world:
+            out = grasp_plan(plan, source, world, store, trial, seed=seed)
+    else:
+        if pose is None:
+            raise click.UsageError("--direct needs --pose x,y,yaw")
+        x, y, yaw = parse_pose(pose)
+        is_mesh = plan_path != "-" and assets.is_mesh_file(Path(plan_path))
+        if is_mesh:
+            scene = assets.load_scene(scene_path or constants.DEFAULT_SCENE)
+            trial = make_trial(assets.load_object(plan_path), scene, scene_path=scene_path or constants.DEFAULT_SCENE,
+                               seed=seed or 0)
+            s = envelope_sections(trial)
+            plan = new_plan("grasp", seed=trial.seed, inputs=s["inputs"], robot=s["robot"],
+                            environment=s["environment"], obj=s["object"])
+            plan["scene"] = s["scene"]
+        else:
+            plan = read_plan(plan_path)
+            trial = trial_from_plan(plan, source)
+        object_pose = assets.object_pose_on_table(trial.obj, trial.scene, x, y, yaw)
+        plan["object"]["pose_initial"] = object_pose.to_dict()
+        with TemplateStore.open(db_path) as store, open_world(trial) as world:
+            out = direct_plan(plan, world, store, trial, object_pose,
+                              seed=int(plan.get("seed", 0) if seed is None else seed), time_cap=time_cap)
+    write_plan(out, output)
+    g = out["grasp"]
+    get_console().print(f"grasp ({g['mode']}): {g['reason']}; type {g.get('grasp_type')}, "
+                        f"{sum(t['samples'] for t in g['tried'])} samples, {out['timings']['grasp']:.2f} s")
+    if not out["result"]["success"]:
+        raise NoFeasiblePlan(out["result"]["reason"], file=None if output == "-" else output)
