@@ -21,7 +21,7 @@ EXCLUSIVE = {
 
 #: a module may import pregrasp modules of its own level or below, never above
 LEVELS = {
-    "errors": 0, "constants": 0, "model": 1, "geometry": 2, "features": 3,
+    "errors": 0, "constants": 0, "model": 1, "results": 1, "geometry": 2, "features": 3,
     "assets": 3, "planio": 3, "store": 3, "templates_io": 3, "classifier": 3, "qp": 3,
     "grasp_features": 3, "motion": 3, "strategies": 4, "sim": 3, "quality": 3, "hands": 3,
     "console": 4, "phases": 5, "render": 5, "cli": 7, "__main__": 8, "__init__": 0,
