@@ -38,6 +38,17 @@ def bundled() -> list[Path]:
     return files
 
 
+def _shares(rows: list[dict]) -> dict[str, float]:
+    """Share of the summed trial time per step: classify, the adapt steps, and the rest of adapt_plan."""
+    total = sum(r["trial_s"] for r in rows) or 1.0
+    out = {"classify": sum(r["classify_s"] for r in rows) / total}
+    steps = sorted({k for r in rows for k in r["steps"]})
+    for k in steps:
+        out[f"adapt.{k}"] = sum(r["steps"].get(k, 0.0) for r in rows) / total
+    out["adapt.other (plan I/O, pose, trial rebuild)"] = 1.0 - sum(out.values())
+    return {k: round(v, 4) for k, v in out.items()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hand", default="five-finger")
@@ -73,12 +84,14 @@ def main() -> None:
             t0 = time.perf_counter()
             plan = classify_plan(tk, clf)
             t1 = time.perf_counter()
-            out = adapt.adapt_plan(plan, f"{obj.name}#{k}", store, world=world, config=config)
+            steps: dict[str, float] = {}
+            out = adapt.adapt_plan(plan, f"{obj.name}#{k}", store, world=world, config=config, step_timings=steps)
             t2 = time.perf_counter()
             a = out["adapt"]
             rows.append({"object": obj.name, "pose_index": k, "category": a["category"], "label": obj.spec.category,
                          "classify_s": t1 - t0, "adapt_s": t2 - t1, "trial_s": t2 - t0,
                          "candidates": a["counts"]["candidates"], "adapted": a["counts"]["adapted"],
+                         "steps": steps,
                          "success": out["result"]["success"], "branch_2c": a["branch_2c"]["used"]})
             print(f"{obj.name:16s} {k:2d} {a['category']:10s} {t2 - t0:6.3f}s success={out['result']['success']}",
                   file=sys.stderr)
@@ -94,6 +107,9 @@ def main() -> None:
         "median_classify_s": statistics.median(r["classify_s"] for r in rows),
         "median_adapt_s": statistics.median(r["adapt_s"] for r in rows),
         "median_adapt_per_candidate_s": statistics.median(r["adapt_s"] / max(1, r["candidates"]) for r in rows),
+        "p90_trial_s": sorted(r["trial_s"] for r in rows)[int(0.9 * (len(rows) - 1))],
+        "step_share": _shares(rows),
+        "successes_by_object": {k: f"{sum(v)}/{len(v)}" for k, v in by_obj.items()},
         "success_rate": sum(r["success"] for r in rows) / max(1, len(rows)),
         "success_rate_by_object": {k: sum(v) / len(v) for k, v in by_obj.items()},
         "branch_2c_rate": sum(r["branch_2c"] for r in rows) / max(1, len(rows)),

@@ -1,7 +1,11 @@
-"""Benchmark of phase 4: per-trial grasp time (median) and successes on the 8 test objects.
+"""Benchmark of phase 4: per-object successes and the median grasp time per trial.
 
-Objects are placed directly at final-region poses (until slide plans are available):
-    python benchmarks/bench_grasp.py [--max-level N] [--direct]
+Objects are placed directly at poses inside their final regions (default scene, near edge at
+x = 0.15 m): flat objects overhanging the edge by about a third (flat_slide_to_edge), heavy boxes
+overhanging it by 15-35% (heavy_box_slide_to_edge), light boxes and cylinders in the reach
+regions. ``--direct`` runs the context-free baseline on the flat objects in the middle of the table.
+
+    python benchmarks/bench_grasp.py [--max-level N] [--direct] [--time-cap S] [--only NAME]
 """
 
 from __future__ import annotations
@@ -12,21 +16,36 @@ import sys
 import time
 
 from pregrasp_cli import assets, constants
+from pregrasp_cli.geometry import pose_to_matrix, resting_box
 from pregrasp_cli.phases.context import make_trial, open_world
 from pregrasp_cli.phases.grasp import direct_grasp, grasp_phase
 from pregrasp_cli.store import TemplateStore
 
-#: object -> (category, [(x, y, yaw)] in its final region); the flat ones overhang the near edge (x = 0.15).
+EDGE = 0.15  # near table edge (x) of scenes/table.yaml
+#: object -> (category, overhang fraction or None, [(x, y, yaw)]); with an overhang, x is replaced so that
+#: that fraction of the object's x extent lies beyond the near edge.
 POSES = {
-    "cd": ("flat", [(0.15 + 0.06 - 0.042, -0.2, 0.0), (0.17, -0.3, 0.5)]),
-    "ruler": ("flat", [(0.155, -0.2, 1.5708), (0.16, -0.1, 1.4)]),
-    "stapler": ("light_box", [(0.4, -0.2, 0.0), (0.45, -0.1, 0.8)]),
-    "baseball_bat": ("light_box", [(0.45, -0.2, 1.5708)]),
-    "dictionary": ("heavy_box", [(0.35, -0.1, 0.0)]),
-    "food_box": ("heavy_box", [(0.35, -0.2, 0.3)]),
-    "cookie_tin": ("cylinder", [(0.45, -0.2, 0.0)]),
-    "water_jug": ("cylinder", [(0.45, -0.1, 0.0)]),
+    "cd": ("flat", 0.35, [(0.0, -0.2, 0.0), (0.0, -0.3, 0.5), (0.0, -0.05, 0.0)]),
+    "ruler": ("flat", 0.35, [(0.0, -0.2, 1.5708), (0.0, -0.1, 1.4), (0.0, -0.3, 1.7)]),
+    "stapler": ("light_box", None, [(0.4, -0.2, 0.0), (0.45, -0.1, 0.8), (0.35, -0.3, -0.4)]),
+    "baseball_bat": ("light_box", None, [(0.45, -0.2, 1.5708), (0.4, -0.1, 1.3), (0.5, -0.25, 1.8)]),
+    "dictionary": ("heavy_box", 0.25, [(0.0, -0.1, 0.0), (0.0, -0.2, 0.0), (0.0, -0.3, 0.1)]),
+    "food_box": ("heavy_box", 0.25, [(0.0, -0.2, 1.5708), (0.0, -0.1, 1.5708), (0.0, -0.3, 1.4)]),
+    "cookie_tin": ("cylinder", None, [(0.45, -0.2, 0.0), (0.4, -0.1, 0.0), (0.5, -0.3, 0.0)]),
+    "water_jug": ("cylinder", None, [(0.45, -0.1, 0.0), (0.4, -0.2, 0.5), (0.5, -0.3, -0.3)]),
 }
+
+
+def place(obj, scene, x, y, yaw, overhang):
+    """Pose on the table; with ``overhang``, x is moved so that fraction of the x extent overhangs."""
+    pose = assets.object_pose_on_table(obj, scene, x, y, yaw)
+    if overhang is None:
+        return pose
+    T_box, dims = resting_box(pose_to_matrix(pose), obj.mesh.vertices)
+    lo = T_box[:3, 3] - 0.5 * abs(T_box[:3, :3]) @ dims
+    hi = T_box[:3, 3] + 0.5 * abs(T_box[:3, :3]) @ dims
+    shift = EDGE - overhang * (hi[0] - lo[0]) - lo[0]
+    return assets.object_pose_on_table(obj, scene, x + shift, y, yaw)
 
 
 def main(argv=None) -> int:
@@ -34,17 +53,20 @@ def main(argv=None) -> int:
     ap.add_argument("--max-level", type=int, default=2)
     ap.add_argument("--direct", action="store_true", help="direct baseline on flat objects mid-table")
     ap.add_argument("--time-cap", type=float, default=20.0)
+    ap.add_argument("--only", default=None)
     args = ap.parse_args(argv)
     scene = assets.load_scene(constants.DEFAULT_SCENE)
     times, ok, n = [], 0, 0
     with TemplateStore.open() as store:
-        for name, (category, poses) in POSES.items():
-            if args.direct and category != "flat":
+        for name, (category, overhang, poses) in POSES.items():
+            if (args.direct and category != "flat") or (args.only and name != args.only):
                 continue
             trial = make_trial(assets.load_object(constants.BUNDLED_OBJECTS / f"{name}.obj"), scene)
+            wins = 0
             with open_world(trial) as world:
                 for x, y, yaw in ([(0.5, -0.2, 0.0)] if args.direct else poses):
-                    pose = assets.object_pose_on_table(trial.obj, scene, x, y, yaw)
+                    pose = (assets.object_pose_on_table(trial.obj, scene, x, y, yaw) if args.direct
+                            else place(trial.obj, scene, x, y, yaw, overhang))
                     t0 = time.perf_counter()
                     if args.direct:
                         sec = direct_grasp(world, store, trial, pose, time_cap=args.time_cap,
@@ -54,9 +76,12 @@ def main(argv=None) -> int:
                     dt = time.perf_counter() - t0
                     times.append(dt)
                     n += 1
-                    ok += bool(sec["success"])
-                    print(f"{name:13s} ({x:.3f},{y:.3f},{yaw:.2f}) {dt:7.2f} s success={sec['success']} "
-                          f"type={sec.get('grasp_type')} {sec['reason']}", file=sys.stderr)
+                    wins += bool(sec["success"])
+                    x0, y0 = pose.position[:2]
+                    print(f"{name:13s} ({x0:.3f},{y0:.3f},{yaw:.2f}) {dt:7.2f} s success={sec['success']} "
+                          f"type={sec.get('grasp_type')} {sec['reason'][:80]}", file=sys.stderr)
+            ok += wins
+            print(f"  {name}: {wins}/{len(poses) if not args.direct else 1}", file=sys.stderr)
     print(f"trials {n}, successes {ok}, median grasp time {statistics.median(times):.2f} s", file=sys.stderr)
     return 0
 

@@ -143,33 +143,33 @@ def build() -> list[tuple[str, object]]:
     k = DIMS["house_key"]
     flat_pre = [
         preshape("card_three_finger_press", "flat", "credit_card",
-                 hand(ff=(0.0, 0.35, 0.45), mf=(0.0, 0.35, 0.45), rf=(0.0, 0.35, 0.45), lf=(0.2, 0.0, 1.3, 1.3),
+                 hand(ff=(0.0, 0.35, 0.45), mf=(0.0, 0.35, 0.45), rf=(0.0, 0.35, 0.45), lf=(0.0, -0.2, 1.3, 1.3),
                       th=THUMB_RAISED),
                  [down((0.0, 0.0, d[2] / 2), d, (-1.0, 0.0, 0.0))],
                  ["edge_pinch", "prismatic_2_finger_pinch"], ["flat_slide_to_edge"],
                  "Index, middle and ring fingertips press on top of the card; with hand-object friction above "
                  "object-table friction the 5 g card follows the hand to the table edge.", contacts=3, force=5.0),
         preshape("card_two_finger_corner_drag", "flat", "credit_card",
-                 hand(ff=(0.0, 0.4, 0.3), mf=(0.0, 0.4, 0.3), rf=CURLED, lf=(0.2, 0.0, 1.3, 1.3), th=THUMB_TUCKED),
+                 hand(ff=(0.0, 0.4, 0.3), mf=(0.0, 0.4, 0.3), rf=CURLED, lf=(0.0, -0.2, 1.3, 1.3), th=THUMB_TUCKED),
                  [down((d[0] / 4, d[1] / 4, d[2] / 2), d, (-R2, -R2, 0.0))],
                  ["edge_pinch", "lateral_pinch"], ["flat_slide_to_edge"],
                  "Two fingertips on the quarter of the card nearest the robot, hand turned diagonally: pulling "
                  "from the near half keeps the card from pivoting about the contacts.", contacts=2, force=5.0),
         preshape("card_thumb_finger_press", "flat", "credit_card",
-                 hand(ff=(0.0, 0.5, 0.5), mf=(0.0, 0.5, 0.5), rf=CURLED, lf=(0.2, 0.0, 1.3, 1.3),
+                 hand(ff=(0.0, 0.5, 0.5), mf=(0.0, 0.5, 0.5), rf=CURLED, lf=(0.0, -0.2, 1.3, 1.3),
                       th=(0.4, 1.0, 0.0, 0.2, 0.3)),
                  [down((0.0, d[1] / 4, d[2] / 2), d, (0.0, -1.0, 0.0))],
                  ["edge_pinch", "prismatic_2_finger_pinch", "lateral_pinch"], ["flat_slide_to_edge"],
                  "Thumb and two fingertips press a triangle of contacts on the card: it slides without turning "
                  "and the thumb is already placed to go under the overhang.", contacts=3, force=5.0),
         preshape("key_bow_two_finger_press", "flat", "house_key",
-                 hand(ff=(0.0, 0.45, 0.4), mf=(0.0, 0.45, 0.4), rf=CURLED, lf=(0.2, 0.0, 1.3, 1.3), th=THUMB_RAISED),
+                 hand(ff=(0.0, 0.45, 0.4), mf=(0.0, 0.45, 0.4), rf=CURLED, lf=(0.0, -0.2, 1.3, 1.3), th=THUMB_RAISED),
                  [down((-0.018, 0.0, k[2] / 2), k, (-1.0, 0.0, 0.0))],
                  ["lateral_pinch", "edge_pinch"], ["flat_slide_to_edge"],
                  "Index and middle fingertips on the round bow, the key's largest flat pad: pressing there "
                  "cannot flip the light key over its blade.", contacts=2, force=3.0),
         preshape("key_index_press", "flat", "house_key",
-                 hand(ff=(0.0, 0.5, 0.35), mf=CURLED, rf=CURLED, lf=(0.3, 0.0, 1.3, 1.3), th=THUMB_TUCKED),
+                 hand(ff=(0.0, 0.5, 0.35), mf=CURLED, rf=CURLED, lf=(0.0, -0.2, 1.3, 1.3), th=THUMB_TUCKED),
                  [down((0.012, 0.0, k[2] / 2), k, (-R2, -R2, 0.0))],
                  ["lateral_pinch", "prismatic_2_finger_pinch"], ["flat_slide_to_edge"],
                  "One index fingertip on the blade: the 8 g key needs only one contact's friction, and the "
@@ -192,7 +192,7 @@ def build() -> list[tuple[str, object]]:
     c = DIMS["cassette_tape"]
     lb_pre = [
         preshape("tape_top_hook_drag", "light_box", "tape_dispenser",
-                 hand(ff=(0.0, 0.6, 0.6), mf=(0.0, 0.6, 0.6), rf=(0.0, 0.6, 0.6), lf=(0.2, 0.0, 1.2, 1.2),
+                 hand(ff=(0.0, 0.6, 0.6), mf=(0.0, 0.6, 0.6), rf=(0.0, 0.6, 0.6), lf=(0.0, -0.2, 1.2, 1.2),
                       th=THUMB_RAISED),
                  [down((-0.03, 0.0, t[2] / 2), t, (-1.0, 0.0, 0.0))],
                  ["tripod", "prismatic_3_finger_pinch", "medium_wrap"], ["light_box_slide_to_reach"],
@@ -201,12 +201,12 @@ def build() -> list[tuple[str, object]]:
         preshape("tape_side_palm_push", "light_box", "tape_dispenser",
                  hand(ff=(0.0, 0.2, 0.2), mf=(0.0, 0.2, 0.2), rf=(0.0, 0.2, 0.2), lf=(0.1, 0.0, 0.2, 0.2),
                       th=(0.0, 0.2, 0.0, 0.0, 0.0)),
-                 [side((0.0, t[1] / 2, -0.015), t, (0.0, -1.0, 0.0), (-1.0, 0.0, 0.0))],
+                 [side((0.0, t[1] / 2, -0.015), t, (0.0, -1.0, 0.0), (0.0, 0.0, -1.0))],
                  ["medium_wrap", "prismatic_3_finger_pinch", "small_diameter_wrap"], ["light_box_slide_to_reach"],
                  "Flat fingers against the broad +y side below the centre of mass: a sideways push that cannot "
                  "tip the 70 mm high dispenser.", contacts=3),
         preshape("tape_nose_fingertip_push", "light_box", "tape_dispenser",
-                 hand(ff=(0.0, 0.3, 0.3), mf=(0.0, 0.3, 0.3), rf=CURLED, lf=(0.2, 0.0, 1.3, 1.3), th=THUMB_TUCKED),
+                 hand(ff=(0.0, 0.3, 0.3), mf=(0.0, 0.3, 0.3), rf=CURLED, lf=(0.0, -0.2, 1.3, 1.3), th=THUMB_TUCKED),
                  [side((t[0] / 2, 0.0, -0.02), t, (-1.0, 0.0, 0.0), (0.0, 0.0, -1.0))],
                  ["tripod", "prismatic_2_finger_pinch"], ["light_box_slide_to_reach"],
                  "Fingertips pointing down against the low cutter nose: pushing along the long axis through the "
@@ -219,7 +219,7 @@ def build() -> list[tuple[str, object]]:
                  "Four fingertips spread over the case top: the light, low case is dragged in any direction by "
                  "friction with no tipping moment.", contacts=3),
         preshape("cassette_thumb_side_finger_top", "light_box", "cassette_tape",
-                 hand(ff=(0.0, 0.5, 0.4), mf=(0.0, 0.5, 0.4), rf=CURLED, lf=(0.2, 0.0, 1.3, 1.3),
+                 hand(ff=(0.0, 0.5, 0.4), mf=(0.0, 0.5, 0.4), rf=CURLED, lf=(0.0, -0.2, 1.3, 1.3),
                       th=(0.2, 1.1, 0.0, 0.0, 0.4)),
                  [down((c[0] / 2 - 0.02, 0.0, c[2] / 2), c, (-1.0, 0.0, 0.0))],
                  ["prismatic_2_finger_pinch", "prismatic_3_finger_pinch"], ["light_box_slide_to_reach"],
@@ -243,8 +243,8 @@ def build() -> list[tuple[str, object]]:
     v = DIMS["vga_splitter"]
     hb_pre = [
         preshape("keyboard_flat_hand_press", "heavy_box", "keyboard",
-                 hand(ff=(0.1, 0.15, 0.1), mf=(0.0, 0.15, 0.1), rf=(-0.1, 0.15, 0.1), lf=(0.1, -0.15, 0.15, 0.1),
-                      th=(0.0, 0.3, 0.0, 0.0, 0.1)),
+                 hand(ff=(-0.1, 0.15, 0.1), mf=(0.0, 0.15, 0.1), rf=(-0.1, 0.15, 0.1), lf=(0.0, -0.15, 0.15, 0.1),
+                      th=(0.0, 0.1, 0.0, 0.0, 0.1)),
                  [down((kb[0] / 2 - 0.07, 0.0, kb[2] / 2), kb, (0.0, -1.0, 0.0))],
                  ["bimanual_underside_lift", "medium_wrap"], ["heavy_box_slide_to_edge", "heavy_box_slide_to_body"],
                  "Four extended fingers pressing flat near the +x end: the normal force needed to drag 1 kg "
@@ -253,29 +253,29 @@ def build() -> list[tuple[str, object]]:
         preshape("keyboard_end_push", "heavy_box", "keyboard",
                  hand(ff=(0.0, 0.3, 0.3), mf=(0.0, 0.3, 0.3), rf=(0.0, 0.3, 0.3), lf=(0.1, 0.0, 0.3, 0.3),
                       th=THUMB_TUCKED),
-                 [side((kb[0] / 2, 0.0, -0.005), kb, (-1.0, 0.0, 0.0), (0.0, 0.0, -1.0))],
+                 [side((kb[0] / 2, 0.0, 0.005), kb, (-1.0, 0.0, 0.0), (0.0, 0.0, -1.0))],
                  ["bimanual_side_squeeze"], ["heavy_box_slide_to_body"],
                  "Fingertips against the short +x end, pushing along the long axis through the centre line, so "
                  "the 44 cm board slides without turning.", contacts=3, force=25.0),
         preshape("keyboard_side_palm_push", "heavy_box", "keyboard",
                  hand(ff=(0.0, 0.1, 0.1), mf=(0.0, 0.1, 0.1), rf=(0.0, 0.1, 0.1), lf=(0.1, 0.0, 0.1, 0.1),
                       th=(0.0, 0.2, 0.0, 0.0, 0.0)),
-                 [side((0.08, kb[1] / 2, 0.0), kb, (0.0, -1.0, 0.0), (-1.0, 0.0, 0.0))],
+                 [side((0.08, kb[1] / 2, 0.005), kb, (0.0, -1.0, 0.0), (0.0, 0.0, -1.0))],
                  ["bimanual_side_squeeze", "bimanual_underside_lift"],
                  ["heavy_box_slide_to_edge", "heavy_box_slide_to_body"],
                  "Palm and fingers along the tall +y side, off centre towards +x: a broad push that both slides "
                  "and turns the board parallel to the table edge.", contacts=3, force=25.0),
         preshape("vga_top_spread_press", "heavy_box", "vga_splitter",
-                 hand(ff=(0.25, 0.5, 0.4), mf=(0.0, 0.5, 0.4), rf=(-0.25, 0.5, 0.4), lf=(0.3, -0.3, 0.5, 0.4),
+                 hand(ff=(-0.25, 0.5, 0.4), mf=(0.0, 0.5, 0.4), rf=(-0.25, 0.5, 0.4), lf=(0.0, -0.3, 0.5, 0.4),
                       th=(0.3, 0.9, 0.0, 0.2, 0.3)),
                  [down((0.0, 0.0, v[2] / 2), v, (-R2, -R2, 0.0))],
                  ["medium_wrap", "bimanual_side_squeeze"], ["heavy_box_slide_to_body"],
                  "Five spread fingertips on the metal lid: the dense 0.8 kg box needs the normal force of all "
                  "five, and the spread resists yaw while dragging.", contacts=4, force=25.0),
         preshape("vga_corner_push", "heavy_box", "vga_splitter",
-                 hand(ff=(0.0, 0.5, 0.4), mf=(0.0, 0.5, 0.4), rf=(0.0, 0.5, 0.4), lf=(0.2, 0.0, 0.5, 0.4),
+                 hand(ff=(0.0, 0.5, 0.4), mf=(0.0, 0.5, 0.4), rf=(0.0, 0.5, 0.4), lf=(0.1, 0.0, 0.5, 0.4),
                       th=(0.2, 0.6, 0.0, 0.2, 0.2)),
-                 [side((v[0] / 2, v[1] / 2, -0.005), v, (-R2, -R2, 0.0), (0.0, 0.0, -1.0))],
+                 [side((v[0] / 2, v[1] / 2, 0.003), v, (-R2, -R2, 0.0), (0.0, 0.0, -1.0))],
                  ["medium_wrap", "bimanual_side_squeeze"], ["heavy_box_slide_to_body"],
                  "Curled fingers against the +x/+y vertical edge: one push slides the box and turns it into a "
                  "yaw a power grasp can take.", contacts=2, force=25.0),
@@ -304,35 +304,35 @@ def build() -> list[tuple[str, object]]:
     rs = s[0] / 2
     cy_pre = [
         preshape("canister_side_cup", "cylinder", "sugar_canister",
-                 hand(ff=(0.0, 0.5, 0.6), mf=(0.0, 0.5, 0.6), rf=(0.0, 0.5, 0.6), lf=(0.3, 0.0, 0.5, 0.6),
+                 hand(ff=(0.0, 0.5, 0.6), mf=(0.0, 0.5, 0.6), rf=(0.0, 0.5, 0.6), lf=(0.1, 0.0, 0.5, 0.6),
                       th=(0.3, 1.0, 0.0, 0.3, 0.3)),
-                 [side((rs * R2, rs * R2, -0.03), s, (-R2, -R2, 0.0), (R2, -R2, 0.0))],
+                 [side((rs * R2, rs * R2, -0.03), s, (-R2, -R2, 0.0), (0.0, 0.0, -1.0))],
                  ["large_diameter_wrap", "medium_wrap"], ["cylinder_slide_to_reach"],
                  "A cupped hand on the side facing the robot, below mid-height: the push acts under the centre "
                  "of mass and the cupping keeps contact when the slide turns.", contacts=3),
         preshape("canister_low_fingertip_push", "cylinder", "sugar_canister",
-                 hand(ff=(0.0, 0.3, 0.3), mf=(0.0, 0.3, 0.3), rf=(0.0, 0.3, 0.3), lf=(0.2, 0.0, 1.2, 1.2),
+                 hand(ff=(0.0, 0.3, 0.3), mf=(0.0, 0.3, 0.3), rf=(0.0, 0.3, 0.3), lf=(0.0, -0.2, 1.2, 1.2),
                       th=THUMB_TUCKED),
                  [side((0.0, rs, -0.05), s, (0.0, -1.0, 0.0), (0.0, 0.0, -1.0))],
                  ["medium_wrap", "small_diameter_wrap", "large_diameter_wrap"], ["cylinder_slide_to_reach"],
                  "Fingertips pointing down on the +y side close to the table: the low contact gives the tall "
                  "canister (height 1.45 diameters) almost no tipping moment.", contacts=2),
         preshape("canister_lid_press", "cylinder", "sugar_canister",
-                 hand(ff=(0.2, 0.7, 0.6), mf=(0.0, 0.7, 0.6), rf=(-0.2, 0.7, 0.6), lf=(0.3, -0.25, 0.7, 0.6),
+                 hand(ff=(-0.2, 0.7, 0.6), mf=(0.0, 0.7, 0.6), rf=(-0.2, 0.7, 0.6), lf=(0.0, -0.25, 0.7, 0.6),
                       th=(0.3, 1.1, 0.0, 0.2, 0.3)),
                  [down((0.0, 0.0, s[2] / 2), s, (-1.0, 0.0, 0.0))],
                  ["precision_sphere", "power_sphere"], ["cylinder_slide_to_reach"],
                  "Fingertips spread around the knob on the flat lid: pressing down drags the canister in any "
                  "direction with no sideways force high up.", contacts=4),
         preshape("pot_side_palm_push", "cylinder", "plant_pot",
-                 hand(ff=(0.0, 0.4, 0.5), mf=(0.0, 0.4, 0.5), rf=(0.0, 0.4, 0.5), lf=(0.3, 0.0, 0.4, 0.5),
+                 hand(ff=(0.0, 0.4, 0.5), mf=(0.0, 0.4, 0.5), rf=(0.0, 0.4, 0.5), lf=(0.1, 0.0, 0.4, 0.5),
                       th=(0.3, 0.9, 0.0, 0.2, 0.2)),
-                 [side((0.06, 0.0, -0.02), pp, (-1.0, 0.0, 0.0), (0.0, -1.0, 0.0))],
+                 [side((0.06, 0.0, -0.02), pp, (-1.0, 0.0, 0.0), (0.0, 0.0, -1.0))],
                  ["large_diameter_wrap", "power_sphere"], ["cylinder_slide_to_reach"],
                  "Palm and curved fingers on the +x side below the rim: a broad contact for the 1 kg pot of soil, "
                  "pushed below its centre of mass.", contacts=3, force=20.0),
         preshape("pot_rim_hook", "cylinder", "plant_pot",
-                 hand(ff=(0.0, 0.9, 1.0), mf=(0.0, 0.9, 1.0), rf=(0.0, 0.9, 1.0), lf=(0.2, 0.0, 1.2, 1.2),
+                 hand(ff=(0.0, 0.9, 1.0), mf=(0.0, 0.9, 1.0), rf=(0.0, 0.9, 1.0), lf=(0.0, -0.2, 1.2, 1.2),
                       th=(0.2, 0.9, 0.0, 0.2, 0.3)),
                  [down((0.07 * R2, 0.07 * R2, pp[2] / 2), pp, (-R2, -R2, 0.0), lift=0.05)],
                  ["power_sphere", "precision_sphere", "large_diameter_wrap"], ["cylinder_slide_to_reach"],

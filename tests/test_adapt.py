@@ -194,3 +194,51 @@ def test_cli_bad_pose_names_the_option(env, tmp_path):
     assert r.returncode in (1, 2)
     assert "Error:" in r.stderr and "--pose" in r.stderr and "Traceback" not in r.stderr
     assert r.stdout == ""
+
+
+def test_shipped_preshapes_are_free_of_self_collision_and_lead_with_fingers(env, world):
+    from pregrasp_cli.phases.adapt_fingers import hand_reference
+
+    world.set_joints(poses.arm_ready(world), couple=False)
+    for category in ("flat", "light_box", "heavy_box", "cylinder"):
+        for p in env["store"].preshapes(category):
+            world.set_joints(p.joints)
+            own = [h for h in world.robot_collisions() if h[1].startswith(("rh_", "lbr_"))]
+            assert own == [], (p.name, own)
+            _, active = hand_reference(world, p.joints)
+            # the cupped little finger (LFJ5) must not lead alone or with only the thumb
+            assert set(active) not in ({"lf"}, {"th", "lf"}), (p.name, active)
+
+
+def test_fail_fast_ik_refuses_targets_beyond_reach(world):
+    from pregrasp_cli.geometry import make_transform
+    from pregrasp_cli.sim.ik import arm_ik, arm_reach
+
+    reach = arm_reach(world)
+    assert 0.8 < reach < 1.5  # kuka iiwa 14: about 1.1 m from joint 1 to the flange
+    before = world.get_joints()
+    far = make_transform((3.0, 0.0, 1.0))
+    r = arm_ik(world, "lbr_iiwa_link_7", far, fail_fast=True)
+    assert not r.success and r.tries == 0 and "beyond the arm's reach" in r.reason
+    assert world.get_joints() == before
+    T = world.link_pose("lbr_iiwa_link_7")  # the current pose is reachable, with or without fail_fast
+    assert arm_ik(world, "lbr_iiwa_link_7", T, fail_fast=True).success
+    assert arm_ik(world, "lbr_iiwa_link_7", T).success
+
+
+def test_context_caches_reload_changed_files(tmp_path):
+    mesh = tmp_path / "c.obj"
+    trimesh.creation.box((0.05, 0.05, 0.05)).export(mesh)
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump({"mass": 0.1, "category": "light_box"}))
+    a = context.cached_object(mesh)
+    assert context.cached_object(mesh) is a
+    assert context.cached_object(mesh, mass=0.2) is not a
+    trimesh.creation.box((0.08, 0.05, 0.05)).export(mesh)
+    b = context.cached_object(mesh)
+    assert b is not a and b.spec.sha256 != a.spec.sha256
+    h = context.cached_hand("five-finger")
+    assert context.cached_hand("five-finger") is h
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    assert context.cached_robot_urdf(h, scene.robot.arm) == context.cached_robot_urdf(h, scene.robot.arm)
+    context.clear_caches()
+    assert context.cached_object(mesh) is not b

@@ -24,7 +24,7 @@ LEVELS = {
     "errors": 0, "constants": 0, "model": 1, "results": 1, "geometry": 2, "features": 3,
     "assets": 3, "planio": 3, "store": 3, "templates_io": 3, "classifier": 3, "qp": 3,
     "grasp_features": 3, "motion": 3, "strategies": 4, "sim": 3, "quality": 3, "hands": 3,
-    "console": 4, "phases": 5, "render": 5, "cli": 7, "__main__": 8, "__init__": 0,
+    "console": 4, "phases": 5, "render": 5, "verify": 6, "cli": 7, "__main__": 8, "__init__": 0,
 }
 
 
@@ -86,5 +86,6 @@ def test_phases_do_not_import_each_other_or_the_cli():
             assert not name.startswith(("click", "rich", "pregrasp_cli.cli", "pregrasp_cli.console"))
             if name.startswith("pregrasp_cli.phases.") and path.stem != "plan":
                 other = name.split(".")[2]
-                assert other in SHARED_PHASE_MODULES or other.startswith(path.stem), (
+                same_phase = other.split("_")[0] == path.stem.split("_")[0]  # grasp_sampling -> grasp_lift
+                assert other in SHARED_PHASE_MODULES or same_phase, (
                     f"{path.name} imports another phase: {name}")

@@ -39,13 +39,24 @@ def test_feasible_types_follow_final_region_and_preshape(store):
     assert "no final region" in how_far and "medium_wrap" in far
 
 
-def test_sample_levels_refine_and_are_seeded():
-    a = sample_specs(1, np.random.default_rng(3))
-    b = sample_specs(1, np.random.default_rng(3))
-    assert a == b
-    assert len(sample_specs(0, np.random.default_rng(0))) == 4
-    assert len(a) == 8 * 3 * 9 > len(sample_specs(0, np.random.default_rng(0)))
-    assert a[0][2] == (0.0, 0.0)  # centre first
+def test_sample_levels_refine_nearest_first():
+    assert sample_specs(0, 4) == [(0, 0.0, 0.0, 0.0), (1, 0.0, 0.0, 0.0)]
+    a = sample_specs(1, 4)
+    assert len(a) == 4 * 3 * 3 and a[:4] == [(k, 0.0, 0.0, 0.0) for k in range(4)]
+    assert len(sample_specs(2, 4)) == 4 * 5 * 3 * 5 > len(a)
+
+
+def test_grasp_frame_puts_the_object_between_thumb_and_fingers(store, trial):
+    from pregrasp_cli.phases.grasp_sampling import grasp_frame
+
+    world = open_world(trial)
+    try:
+        fr = grasp_frame(world, store.grasp_types(["prismatic_2_finger_pinch"])[0])
+    finally:
+        world.close()
+    assert fr.active == ("th", "ff")  # the folded fingers take no part
+    assert abs(fr.closing @ fr.approach) < 1e-9 and fr.closing[2] > 0.5  # thumb -> fingertips, along +z
+    assert fr.centre[1] < -0.03 and 0.05 < fr.aperture < 0.2  # in front of the palm (-y)
 
 
 def test_bimanual_types_are_reported_infeasible(store, trial):
@@ -72,9 +83,9 @@ def test_lift_fails_when_the_hand_holds_nothing(store, trial):
         result = lift_test(world, trial.obj, pose, grasp, world.get_joints())
     finally:
         world.close()
-    assert not result.passed
-    assert result.hand_rise > 0.8 * LIFT_HEIGHT
-    assert result.object_displacement > 0.05 and abs(result.object_rise) < 0.01
+    assert not result.passed and "moved" in result.reason
+    assert result.hand_rise > 0.01 and result.hand_rise <= LIFT_HEIGHT + 0.005
+    assert result.object_displacement > 0.01 and abs(result.object_rise) < 0.01
 
 
 def test_cli_direct_needs_pose(tmp_env, capsys):
@@ -106,3 +117,36 @@ def test_direct_baseline_on_a_cd_mid_table(store, tmp_env):
         world.close()
     assert len(section["tried"]) == 12
     assert section["success"] is False  # thin flat objects mid-table defeat the context-free planner
+
+
+def test_cli_strategy_three_digit(tmp_env, tmp_path):
+    out = tmp_path / "s.json"
+    with pytest.raises(SystemExit) as exc:
+        main(["grasp", str(constants.BUNDLED_OBJECTS / "stapler.obj"), "--hand", "three-digit",
+              "--strategy", "precision-proximal", "--pose", "0.4,-0.2,0", "-o", str(out)])
+    assert exc.value.code in (0, None)
+    g = json.loads(out.read_text())["grasp"]
+    assert g["mode"] == "strategy" and g["strategy"] == "precision-proximal" and "expansion" in g
+    assert g["success"] is True and g["force_closure"] is True and len(g["contacts"]) >= 2
+    assert g["epsilon"]["l1"] > 0
+
+
+def test_cli_strategy_on_a_mesh_needs_pose(tmp_env):
+    with pytest.raises(SystemExit) as exc:
+        main(["grasp", str(constants.BUNDLED_OBJECTS / "stapler.obj"), "--strategy", "precision-proximal"])
+    assert exc.value.code == 2
+
+
+@pytest.mark.slow
+def test_stapler_in_its_final_region_is_grasped_and_lifted(store, trial):
+    world = open_world(trial)
+    try:
+        pose = assets.object_pose_on_table(trial.obj, trial.scene, 0.4, -0.2, 0.0)
+        from pregrasp_cli.phases.grasp import grasp_phase
+
+        section = grasp_phase(world, store, trial, pose, category="light_box", max_level=1)
+    finally:
+        world.close()
+    assert section["success"] is True and section["force_closure"] is True
+    assert section["lift_test"]["passed"] and section["lift_test"]["object_displacement"] <= 0.01
+    assert section["epsilon"]["l1"] > 0 and len(section["contacts"]) >= 2

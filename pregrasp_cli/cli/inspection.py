@@ -47,3 +47,35 @@ def render_cmd(path, output, size) -> None:
     plan = read_plan(path)
     render.render_plan(plan, out, wh, source=str(path))
     get_console().print(f"render: {out} ({time.perf_counter() - t0:.1f} s)", markup=False)
+
+
+# --------------------------------------------------------------------------------------------
+# verify: re-check plans from their files alone (pregrasp_cli.verify)
+# --------------------------------------------------------------------------------------------
+
+
+@cli.command("verify")
+@click.argument("path", metavar="PLAN.json|DIR|-", type=click.Path(path_type=Path, allow_dash=True))
+@click.option("--db", "db_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Template database for the grasp type of the lift test (default: $PREGRASP_DB, else the shipped one).")
+@click.option("--strict", is_flag=True, help="Count skipped checks (sections the plan lacks) as failures.")
+def verify_cmd(path, db_path, strict) -> None:
+    """Replay a plan (or every plan in DIR) and check it; JSON report on stdout, exit 1 if a check fails."""
+    from pregrasp_cli.cli.base import emit_json
+    from pregrasp_cli.errors import PregraspError
+    from pregrasp_cli.store import TemplateStore
+    from pregrasp_cli.verify import verify_path
+
+    with TemplateStore.open(db_path) as store:
+        report = verify_path(path, store=store, strict=strict)
+    emit_json(report)
+    reports = report.get("plans", [report])
+    for r in reports:
+        marks = ", ".join(f"{c['name']} {c['status']}" for c in r["checks"])
+        get_console().print(f"verify: {r['plan']}: {'passed' if r['passed'] else 'FAILED'} ({marks})", markup=False)
+    if not report["passed"]:
+        failed = [f"{r['plan']}: " + ", ".join(c["name"] for c in r["checks"] if c["status"] == "fail" or
+                                                 (strict and c["status"] == "skipped"))
+                  for r in reports if not r["passed"]]
+        raise PregraspError(f"{len(failed)} of {len(reports)} plans failed verification ({'; '.join(failed)[:300]})",
+                            field="verify")

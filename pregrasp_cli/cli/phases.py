@@ -164,7 +164,12 @@ def slide_cmd(plan_path, output, db_path) -> None:
               help="With --direct and a mesh: scene YAML (default: the bundled table scene).")
 @click.option("--db", "db_path", type=click.Path(dir_okay=False), default=None, help="Template database file.")
 @click.option("-o", "--output", default="-", show_default=True, help="Output plan file, or - for stdout.")
-def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, output) -> None:
+@click.option("--hand", "hand_name", default=None, help="Hand for --strategy (three-digit).")
+@click.option("--strategy", default=None,
+              help="Wren-Fisher strategy (e.g. precision-proximal) planned with --hand at the slide's final pose "
+                   "(or at --pose on a mesh).")
+def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, output, hand_name,
+                  strategy) -> None:
     """Final grasp with G_F after a slide (writes phase `grasp`); --direct: the context-free baseline."""
     from pregrasp_cli import assets, constants
     from pregrasp_cli.errors import NoFeasiblePlan
@@ -175,6 +180,38 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
     from pregrasp_cli.store import TemplateStore
 
     source = "<stdin>" if plan_path == "-" else plan_path
+    if strategy is not None:
+        from pregrasp_cli import hands
+        from pregrasp_cli.model import Pose
+        from pregrasp_cli.phases.grasp import strategy_plan
+
+        if direct:
+            raise click.UsageError("--strategy and --direct exclude each other")
+        spec = hands.load_hand(hand_name or "three-digit")
+        if plan_path != "-" and assets.is_mesh_file(Path(plan_path)):
+            if pose is None:
+                raise click.UsageError("--strategy on a mesh needs --pose x,y,yaw")
+            scene = assets.load_scene(scene_path or constants.DEFAULT_SCENE)
+            trial = make_trial(assets.load_object(plan_path), scene, scene_path=scene_path or constants.DEFAULT_SCENE,
+                               seed=seed or 0)
+            s = envelope_sections(trial)
+            plan = new_plan("grasp", seed=trial.seed, inputs=s["inputs"], robot=s["robot"],
+                            environment=s["environment"], obj=s["object"])
+            plan["scene"] = s["scene"]
+            object_pose = assets.object_pose_on_table(trial.obj, trial.scene, *parse_pose(pose))
+        else:
+            plan = read_plan(plan_path, phases=("slide", "grasp", "plan"))
+            trial = trial_from_plan(plan, source)
+            object_pose = Pose.from_dict((plan.get("slide") or {}).get("object_pose_final"), file=source,
+                                         where="slide.object_pose_final")
+        out = strategy_plan(plan, trial.obj, object_pose, spec, strategy, table_height=trial.scene.table.height)
+        write_plan(out, output)
+        g = out["grasp"]
+        get_console().print(f"grasp (strategy {strategy}, {spec.name}): {g['reason']}; "
+                            f"{out['timings']['grasp']:.2f} s")
+        if not out["result"]["success"]:
+            raise NoFeasiblePlan(out["result"]["reason"], file=None if output == "-" else output)
+        return
     if not direct:
         if pose is not None:
             raise click.UsageError("--pose needs --direct (the context planner grasps where the slide left the object)")

@@ -15,8 +15,9 @@ Flow for one trial (object at ``pose_initial``, category from the classify secti
 3. **Ranking.** Reachable, collision-free candidates get a cheap pre-score: Qp with the contact
    flags *estimated* (a fingertip counts when its distance to the object exceeds the hand's
    smallest distance by at most :data:`REACH_ESTIMATE`) and the true region and comfort terms.
-   Only the best ``top_k`` (default 4) by pre-score are adapted fully; the rest keep
-   ``adapted: false`` with the reason ``not among the top K``.
+   Only ``top_k`` (default 4) are adapted fully: the best of each preshape by pre-score first
+   (so one preshape whose pre-score overrates it cannot take every slot), then the next best
+   overall; the rest keep ``adapted: false`` with the reason ``not among the top K``.
 4. **Adaptation (2b, A5).** Hand in the preshape at the start pose, approach along the palm's
    approach axis until contact (:func:`adapt_fingers.approach`), per-finger IK onto the mesh
    (:func:`adapt_fingers.adapt_fingers`), contacts checked against the mesh, then Qp.
@@ -317,13 +318,24 @@ def _candidate_dict(c: _Candidate, palm_link: str) -> dict[str, Any]:
     }
 
 
-def run_adapt(trial: Trial, category: str, store, world, config: AdaptConfig | None = None) -> dict[str, Any]:
+def run_adapt(trial: Trial, category: str, store, world, config: AdaptConfig | None = None,
+              timings: dict[str, float] | None = None) -> dict[str, Any]:
     """The ``adapt`` section for ``trial`` (which must have a pose) of category ``category``.
 
     ``world`` is a World of the trial's scene and hand (:func:`context.open_world`); it is
-    prepared here (:func:`prepare_world`) and left holding the object.
+    prepared here (:func:`prepare_world`) and left holding the object. ``timings``, if given,
+    receives the wall time (s) of the steps ``setup``, ``start_poses`` (2a + reachability),
+    ``adapt_2b`` and ``branch_2c`` (kept out of the section so that it stays deterministic).
     """
     config = config or AdaptConfig()
+    clock = {"t": time.perf_counter()}
+    timings = {} if timings is None else timings
+
+    def lap(name: str) -> None:
+        now = time.perf_counter()
+        timings[name] = timings.get(name, 0.0) + now - clock["t"]
+        clock["t"] = now
+
     if trial.pose_initial is None:
         raise InputError("the trial has no initial pose", field="object.pose_initial")
     prepare_world(world, trial)
@@ -332,9 +344,12 @@ def run_adapt(trial: Trial, category: str, store, world, config: AdaptConfig | N
         shoulder = world.link_pose(trial.scene.robot.shoulder_link)[:3, 3]
         canonical = canonical_frame(run.T_object, run.mesh.vertices, shoulder)
         cands = run.candidates(canonical)
+        lap("setup")
         for c in cands:
             run.check_start(c)
+        lap("start_poses")
         adapted = _adapt_top(run, cands)
+        lap("adapt_2b")
         rounds = 0
         new_count = 0
         while rounds < config.rounds_2c and adapted and not any(c.qp["passed"] for c in adapted):
@@ -346,6 +361,7 @@ def run_adapt(trial: Trial, category: str, store, world, config: AdaptConfig | N
             new_count += len(fresh)
             cands += fresh
             adapted = _adapt_top(run, fresh)
+        lap("branch_2c")
     cands.sort(key=_Candidate.sort_key)
     passed = [i for i, c in enumerate(cands) if c.qp is not None and c.qp["passed"]]
     weights = config.weights
@@ -375,7 +391,18 @@ def run_adapt(trial: Trial, category: str, store, world, config: AdaptConfig | N
 
 def _adapt_top(run: _Run, cands: list[_Candidate]) -> list[_Candidate]:
     ok = sorted((c for c in cands if c.collision_free), key=_Candidate.sort_key)
-    top, rest = ok[: run.config.top_k], ok[run.config.top_k:]
+    # diversity: the best candidate of each preshape first (by pre-score), then the next best overall
+    firsts, seen = [], set()
+    for c in ok:
+        if c.preshape.name not in seen:
+            seen.add(c.preshape.name)
+            firsts.append(c)
+    chosen = firsts[: run.config.top_k]
+    ids = {id(c) for c in chosen}
+    chosen += [c for c in ok if id(c) not in ids][: run.config.top_k - len(chosen)]
+    ids = {id(c) for c in chosen}
+    top = sorted(chosen, key=_Candidate.sort_key)
+    rest = [c for c in ok if id(c) not in ids]
     for c in rest:
         c.reason = f"not adapted: not among the top {run.config.top_k} by pre-score"
     for c in top:
@@ -385,8 +412,10 @@ def _adapt_top(run: _Run, cands: list[_Candidate]) -> list[_Candidate]:
 
 def adapt_plan(plan: dict[str, Any], source: str, store, *, world=None, scene_path: str | None = None,
                pose: str | None = None, pose_index: int | None = None,
-               config: AdaptConfig | None = None) -> dict[str, Any]:
+               config: AdaptConfig | None = None, step_timings: dict[str, float] | None = None) -> dict[str, Any]:
     """A classify plan -> the adapt plan (a new dict; ``plan`` is not changed).
+
+    ``step_timings``, if given, receives the wall time per step of :func:`run_adapt` (not in the plan).
 
     ``world`` is reused when given (it must match the trial's scene and hand), else one is opened
     and closed here. ``scene_path`` replaces the plan's scene; ``pose`` / ``pose_index`` its pose.
@@ -408,7 +437,7 @@ def adapt_plan(plan: dict[str, Any], source: str, store, *, world=None, scene_pa
         with silence_stdout():  # pybullet's IK warns on the C-level stdout once per process
             prepare_world(world, trial)
             trial = select_pose(trial, world, pose=pose, pose_index=pose_index)
-            adapt = run_adapt(trial, category, store, world, config)
+            adapt = run_adapt(trial, category, store, world, config, step_timings)
     finally:
         if own:
             world.close()

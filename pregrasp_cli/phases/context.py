@@ -9,6 +9,7 @@ hash, mass and pose), so that the next phase, or anyone replaying, needs nothing
 from __future__ import annotations
 
 import dataclasses
+from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -16,7 +17,74 @@ from typing import Any
 from pregrasp_cli import assets, hands
 from pregrasp_cli.errors import InputError
 from pregrasp_cli.model import HandSpec, Pose, Scene
-from pregrasp_cli.planio import input_ref
+from pregrasp_cli.planio import input_ref, sha256_file
+
+#: Entries kept per memo of :func:`cached_hand`, :func:`cached_robot_urdf` and :func:`cached_object`.
+CACHE_SIZE = 32
+_CACHES: dict[str, OrderedDict] = {"hand": OrderedDict(), "urdf": OrderedDict(), "object": OrderedDict()}
+
+
+def _file_key(path: str | Path) -> tuple[str, str] | None:
+    """(absolute path, sha256) of a file, or None if it does not exist."""
+    path = Path(path)
+    return (str(path.resolve()), sha256_file(path)) if path.is_file() else None
+
+
+def _memo(kind: str, key, make):
+    cache = _CACHES[kind]
+    if key in cache:
+        cache.move_to_end(key)
+        return cache[key]
+    value = make()
+    cache[key] = value
+    while len(cache) > CACHE_SIZE:
+        cache.popitem(last=False)
+    return value
+
+
+def clear_caches() -> None:
+    """Forget every memoised hand spec, robot URDF path and loaded object."""
+    for cache in _CACHES.values():
+        cache.clear()
+
+
+def cached_hand(name_or_path: str | Path) -> HandSpec:
+    """:func:`hands.load_hand`, memoised by the spec file's path + sha256 and its URDF's sha256.
+
+    A changed file (either) misses the memo, so an edited hand is reloaded and re-validated.
+    """
+    spec_key = _file_key(hands.hand_spec_path(name_or_path))
+    if spec_key is None:
+        return hands.load_hand(name_or_path)  # raises the usual HandError
+    hit = _CACHES["hand"].get(spec_key)
+    if hit is not None and hit[0] == _file_key(hit[1].urdf):
+        return _memo("hand", spec_key, lambda: hit)[1]
+    spec = hands.load_hand(name_or_path)
+    _CACHES["hand"].pop(spec_key, None)
+    return _memo("hand", spec_key, lambda: (_file_key(spec.urdf), spec))[1]
+
+
+def cached_robot_urdf(spec: HandSpec, arm: str | Path) -> Path:
+    """:func:`hands.robot_urdf`, memoised by (hand spec, arm) while the returned file exists."""
+    key = (spec, str(arm))
+    path = _CACHES["urdf"].get(key)
+    if path is not None and Path(path).is_file():
+        return _memo("urdf", key, lambda: path)
+    _CACHES["urdf"].pop(key, None)
+    return _memo("urdf", key, lambda: hands.robot_urdf(spec, arm))
+
+
+def cached_object(path: str | Path, *, mass: float | None = None) -> assets.LoadedObject:
+    """:func:`assets.load_object`, memoised by the mesh's path + sha256, the sidecar's sha256 and ``mass``.
+
+    The returned object (and its trimesh mesh) is shared between callers: treat it as read-only.
+    """
+    mesh_key = _file_key(path)
+    if mesh_key is None:
+        return assets.load_object(path, mass=mass)  # raises the usual InputError
+    sidecar = assets.sidecar_path(path)
+    key = (mesh_key, _file_key(sidecar), mass)
+    return _memo("object", key, lambda: assets.load_object(path, mass=mass))
 
 
 @dataclass(frozen=True)
@@ -49,8 +117,8 @@ def make_trial(
 ) -> Trial:
     """A Trial for ``obj`` on ``scene``; ``hand`` overrides the scene's hand (a name or a spec path)."""
     hand_ref = hand or scene.robot.hand
-    spec = hands.load_hand(hand_ref)
-    urdf = hands.robot_urdf(spec, scene.robot.arm)
+    spec = cached_hand(hand_ref)
+    urdf = cached_robot_urdf(spec, scene.robot.arm)
     return Trial(
         scene=scene,
         scene_path=None if scene_path is None else str(Path(scene_path).resolve()),
@@ -118,7 +186,7 @@ def trial_from_plan(plan: dict[str, Any], source: str) -> Trial:
         robot = plan["robot"]
     except KeyError as exc:
         raise InputError("missing required field", file=source, field=str(exc.args[0])) from None
-    obj = assets.load_object(mesh_path, mass=obj_section.get("mass"))
+    obj = cached_object(mesh_path, mass=obj_section.get("mass"))
     if obj_section.get("sha256") and obj.spec.sha256 != obj_section["sha256"]:
         raise InputError(
             f"mesh {mesh_path} has changed since the plan was written (sha256 differs)",

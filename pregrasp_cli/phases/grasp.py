@@ -34,8 +34,9 @@ from pregrasp_cli.quality import DEFAULT_MU, evaluate_grasp
 from pregrasp_cli.sim import silence_stdout
 
 MAX_LEVEL = 2  # refinement levels 0..MAX_LEVEL
-BATCH = 24  # samples adapted before the stable ones are ranked and lift-tested
-MAX_LIFTS = 3  # lift tests per batch
+BATCH = 6  # samples adapted before the stable ones are ranked and lift-tested
+GOOD_EPSILON = 0.02  # a stable sample this good ends its batch early
+MAX_LIFTS = 2  # lift tests per batch
 DIRECT_TIME_CAP = 20.0  # s per grasp type (A9, Part C item 19)
 
 
@@ -84,14 +85,17 @@ def _quality_dict(q) -> dict[str, Any]:
 def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], *, seed: int = 0,
                mu: float = DEFAULT_MU, finger_torque: float = FINGER_TORQUE, max_level: int = MAX_LEVEL,
                time_cap: float | None = None) -> dict[str, Any]:
-    """Try ``grasps`` in order; the first force-closure grasp that passes the lift wins.
+    """Try ``grasps``; the first force-closure grasp that passes the lift wins.
 
-    Returns the ``grasp`` section (conventions.md) with ``tried`` (per type: reason, samples,
-    refinements, stable samples, lifts, seconds) and ``success`` / ``reason``.
+    Refinement is outermost (A9: "if nothing is stable, refine the sampling resolution and
+    repeat"): every grasp type is tried at level 0 in the given order, then at level 1, and so
+    on. ``time_cap`` bounds the seconds spent on each grasp type. Returns the ``grasp`` section
+    (conventions.md) with ``tried`` (per type: reason, samples, refinements, stable samples,
+    lifts, seconds) and ``success`` / ``reason``.
     """
     obj = trial.obj
     tried: list[dict[str, Any]] = []
-    winner = None
+    live: list[tuple[GraspType, dict[str, Any], dict[str, int]]] = []
     t_start = time.perf_counter()
     for grasp in grasps:
         entry: dict[str, Any] = {"grasp_type": grasp.name, "samples": 0, "refinements": 0, "stable": 0,
@@ -99,20 +103,39 @@ def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], 
         tried.append(entry)
         if grasp.bimanual:
             entry["reason"] = "infeasible for this robot: a two-handed grasp type, the robot has one arm"
-            continue
-        if grasp.hand != world.hand.name:
+        elif grasp.hand != world.hand.name:
             entry["reason"] = f"infeasible: template for hand {grasp.hand!r}, robot has {world.hand.name!r}"
-            continue
-        t0 = time.perf_counter()
-        found, reasons = _plan_one(world, trial, object_pose, grasp, entry, seed=seed, mu=mu,
-                                   finger_torque=finger_torque, max_level=max_level, time_cap=time_cap, t0=t0)
-        entry["seconds"] = time.perf_counter() - t0
-        if found is not None:
-            entry["reason"] = "force closure and lift passed"
-            winner = found
-            break
-        top = sorted(reasons.items(), key=lambda kv: -kv[1])[:3]
-        entry["reason"] = "no stable lifted grasp: " + "; ".join(f"{k} x{v}" for k, v in top)
+        else:
+            live.append((grasp, entry, {}))
+    winner = None
+    if live:
+        body = _setup(world, trial, object_pose)
+        state = world.snapshot()
+        try:
+            sampler = GraspSampler(world, body, object_pose, obj.mesh.vertices, obj.mesh.center_mass, mu,
+                                   arm_ready(world))
+            for level in range(max_level + 1):
+                for grasp, entry, reasons in live:
+                    if winner is not None or entry.get("capped"):
+                        continue
+                    t0 = time.perf_counter()
+                    winner = _plan_level(world, sampler, (state, body), trial, object_pose, grasp, level, entry,
+                                         reasons, seed=seed, mu=mu, finger_torque=finger_torque,
+                                         time_cap=time_cap)
+                    entry["seconds"] += time.perf_counter() - t0
+                    if winner is not None:
+                        entry["reason"] = "force closure and lift passed"
+                        break
+                if winner is not None:
+                    break
+        finally:
+            world.discard(state)
+        for grasp, entry, reasons in live:
+            entry.pop("capped", None)
+            if "reason" not in entry:
+                top = sorted(reasons.items(), key=lambda kv: -kv[1])[:3]
+                entry["reason"] = ("not tried: an earlier grasp type succeeded" if not reasons else
+                                   "no stable lifted grasp: " + "; ".join(f"{k} x{v}" for k, v in top))
     section: dict[str, Any] = {"tried": tried, "seconds": time.perf_counter() - t_start,
                                "friction": {"metric_mu": mu, "hand_object": trial.scene.friction.hand_object,
                                             "object_table": trial.scene.friction.object_table},
@@ -126,9 +149,7 @@ def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], 
     section.update(success=True, reason="force closure and lift passed", grasp_type=sample.grasp_type,
                    hand_pose=matrix_to_pose(sample.hand_pose).to_dict(), joints=sample.joints.to_dict(),
                    contacts=_contact_dicts(sample), force_closure=q.force_closure,
-                   epsilon=_quality_dict(q), lift_test=lift.to_dict(),
-                   sample={"level": sample.level, "index": sample.index, "roll": sample.roll,
-                           "tilt": sample.tilt, "offset": list(sample.offset)})
+                   epsilon=_quality_dict(q), lift_test=lift.to_dict(), sample=sample.describe())
     return section
 
 
@@ -141,42 +162,50 @@ def _setup(world, trial: Trial, object_pose: Pose) -> int:
     return body
 
 
-def _plan_one(world, trial, object_pose, grasp, entry, *, seed, mu, finger_torque, max_level, time_cap, t0):
-    """Levels of samples for one grasp type; returns ((sample, lift) or None, reason counts)."""
+def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, reasons, *, seed, mu,
+                finger_torque, time_cap):
+    """One refinement level of one grasp type; returns (sample, lift) or None.
+
+    The physics state with the object at rest (``state`` = (snapshot id, body)) is restored
+    before every batch and every lift test (pybullet-notes: snapshot once, restore many times).
+    """
     obj = trial.obj
-    reasons: dict[str, int] = {}
-    rng = np.random.default_rng([int(seed), sum(map(ord, grasp.name))])
-    for level in range(max_level + 1):
-        entry["refinements"] = level
-        specs = sample_specs(level, rng)
-        for start in range(0, len(specs), BATCH):
-            if time_cap is not None and time.perf_counter() - t0 > time_cap:
-                reasons[f"time cap {time_cap:g} s"] = 1
-                return None, reasons
-            body = _setup(world, trial, object_pose)
-            sampler = GraspSampler(world, body, object_pose, obj.mesh.vertices, obj.mesh.center_mass, mu,
-                                   arm_ready(world))
-            with silence_stdout():  # pybullet warns on the C-level stdout (non-unit joint axes)
-                batch = [sampler.adapt(grasp, level, start + i, s) for i, s in enumerate(specs[start:start + BATCH])]
-            entry["samples"] += len(batch)
-            for s in batch:
-                key = s.reason.split(":")[0]
-                reasons[key] = reasons.get(key, 0) + 1
-            stable = sorted((s for s in batch if s.stable), key=lambda s: -s.epsilon)
-            entry["stable"] += len(stable)
-            for s in stable[:MAX_LIFTS]:
-                entry["lifts"] += 1
-                with silence_stdout():
-                    lift = lift_test(world, obj, object_pose, grasp, s.joints, finger_torque=finger_torque,
-                                     seed=seed)
-                if lift.passed:
-                    # the full quality (with Linf) of the winner only: Linf costs 10-20 ms
-                    s.quality = evaluate_grasp(s.contacts, mu=mu, center=sampler.center,
-                                               vertices=sampler.vertices_world, linf=True)
-                    return (s, lift), reasons
-                key = f"lift failed ({lift.reason.split(' (')[0]})"
-                reasons[key] = reasons.get(key, 0) + 1
-    return None, reasons
+    entry["refinements"] = level
+    with silence_stdout():  # pybullet warns on the C-level stdout (non-unit joint axes)
+        world.restore(state[0])
+        specs = sample_specs(level, len(sampler.closings(grasp)))
+    spent0, t0 = entry["seconds"], time.perf_counter()
+    for start in range(0, len(specs), BATCH):
+        if time_cap is not None and spent0 + time.perf_counter() - t0 > time_cap:
+            reasons[f"time cap {time_cap:g} s"] = 1
+            entry["capped"] = True
+            return None
+        world.restore(state[0])
+        batch = []
+        with silence_stdout():
+            for i, spec in enumerate(specs[start:start + BATCH]):
+                batch.append(sampler.adapt(grasp, level, start + i, spec))
+                if batch[-1].stable and batch[-1].epsilon >= GOOD_EPSILON:
+                    break  # good enough to lift-test now
+        entry["samples"] += len(batch)
+        for s in batch:
+            key = s.reason.split(":")[0]
+            reasons[key] = reasons.get(key, 0) + 1
+        stable = sorted((s for s in batch if s.stable), key=lambda s: -s.epsilon)
+        entry["stable"] += len(stable)
+        for s in stable[:MAX_LIFTS]:
+            entry["lifts"] += 1
+            with silence_stdout():
+                lift = lift_test(world, obj, object_pose, grasp, s.joints, finger_torque=finger_torque,
+                                 seed=seed, state=state)
+            if lift.passed:
+                # the full quality (with Linf) of the winner only: Linf costs 10-20 ms
+                s.quality = evaluate_grasp(s.contacts, mu=mu, center=sampler.center,
+                                           vertices=sampler.vertices_world, linf=True)
+                return s, lift
+            key = f"lift failed ({lift.reason.split(' (')[0]})"
+            reasons[key] = reasons.get(key, 0) + 1
+    return None
 
 
 def grasp_phase(world, store, trial: Trial, object_pose: Pose, *, category: str, preshape: str | None = None,
@@ -251,4 +280,45 @@ def direct_plan(plan: dict[str, Any], world, store, trial: Trial, pose: Pose, *,
     """Any plan (or a fresh envelope) -> a grasp plan of the direct baseline at ``pose``."""
     t0 = time.perf_counter()
     section = direct_grasp(world, store, trial, pose, seed=seed, **options)
+    return _finish(plan, section, time.perf_counter() - t0)
+
+
+def strategy_section(obj, object_pose: Pose, hand, strategy: str, *, table_height: float,
+                     mu: float = DEFAULT_MU) -> dict[str, Any]:
+    """The ``grasp`` section of a Wren-Fisher strategy grasp (method.md Part B) at ``object_pose``.
+
+    Calls :func:`pregrasp_cli.strategies.plan_strategy` and evaluates force closure from the
+    planned contacts with :func:`pregrasp_cli.quality.evaluate_grasp` (no lift test: the
+    strategy planner is kinematic). ``success`` needs a planned grasp with force closure.
+    """
+    from pregrasp_cli.geometry import pose_to_matrix
+    from pregrasp_cli.strategies import plan_strategy  # same layer as quality, below phases
+
+    T = pose_to_matrix(object_pose)
+    t0 = time.perf_counter()
+    planned = plan_strategy(obj.mesh, T, hand, strategy, table_height=table_height)
+    section: dict[str, Any] = {"mode": "strategy", "strategy": strategy, "hand": hand.name,
+                               "object_pose": object_pose.to_dict(), **planned.to_dict()}
+    section["expansion"] = planned.expansion
+    if planned.success and planned.contacts:
+        vertices = obj.mesh.vertices @ T[:3, :3].T + T[:3, 3]
+        center = T[:3, :3] @ np.asarray(obj.mesh.center_mass, dtype=float) + T[:3, 3]
+        q = evaluate_grasp(list(planned.contacts), mu=mu, center=center, vertices=vertices, linf=True)
+        section.update(force_closure=q.force_closure, epsilon=_quality_dict(q))
+    else:
+        section.update(force_closure=False, epsilon=None)
+    ok = bool(planned.success and section["force_closure"])
+    section["success"] = ok
+    section["reason"] = ("strategy planned with force closure" if ok else
+                         planned.failure_reason or "the planned contacts are not in force closure")
+    section["seconds"] = time.perf_counter() - t0
+    section.setdefault("tried", [])
+    return section
+
+
+def strategy_plan(plan: dict[str, Any], obj, object_pose: Pose, hand, strategy: str, *,
+                  table_height: float) -> dict[str, Any]:
+    """Any plan -> a grasp plan whose section is :func:`strategy_section`."""
+    t0 = time.perf_counter()
+    section = strategy_section(obj, object_pose, hand, strategy, table_height=table_height)
     return _finish(plan, section, time.perf_counter() - t0)

@@ -25,8 +25,25 @@ SQUEEZE_TIME = 0.25  # s
 LIFT_TIME = 0.5  # s
 MAX_DISPLACEMENT = 0.01  # m
 FINGER_TORQUE = 0.8  # N m per hand joint (0.3-1.0 held in the measured prototype)
-SQUEEZE = 0.3  # rad beyond the contact configuration, towards joints_closed
+SQUEEZE = 1.5  # rad beyond the contact configuration, towards joints_closed (the motors stall on the object)
+#: Shadow Hand E joint efforts (N m, sr_description) by joint-name suffix; fingers are 2 N m.
+#: A hand joint's torque bound is ``finger_torque * effort / 2``: the thumb base is stronger than
+#: a finger, its tip weaker, as on the real hand. The wrist holds its pose at its full effort.
+SHADOW_EFFORT = {"THJ5": 5.0, "THJ4": 3.0, "THJ3": 2.0, "THJ2": 2.0, "THJ1": 1.0, "WRJ2": 10.0, "WRJ1": 30.0}
+FINGER_EFFORT = 2.0
+
+
+def torque_bounds(hand_joints, finger_torque: float) -> dict[str, float]:
+    """Joint name -> force limit (N m) of its motor in the lift test (see :data:`SHADOW_EFFORT`)."""
+    out = {}
+    for n in hand_joints:
+        short = n.split("_", 1)[-1]
+        effort = SHADOW_EFFORT.get(short, FINGER_EFFORT)
+        out[n] = effort if short.startswith("WR") else float(finger_torque) * effort / FINGER_EFFORT
+    return out
 ARM_FORCE = 500.0  # N m per arm joint
+CHECK_EVERY = 24  # steps between slip checks
+ABORT_DISPLACEMENT = 2 * MAX_DISPLACEMENT  # the test stops early (and fails) past this slip
 
 
 @dataclass(frozen=True)
@@ -61,7 +78,8 @@ def squeeze_targets(grasp: GraspType, joints: JointState, hand_joints) -> dict[s
 
 
 def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointState, *,
-              finger_torque: float = FINGER_TORQUE, seed: int = 0) -> LiftResult:
+              finger_torque: float = FINGER_TORQUE, seed: int = 0, state: tuple[int, int] | None = None
+              ) -> LiftResult:
     """Run the lift test for one grasp on ``world`` (its simulation is reset first).
 
     Parameters
@@ -80,10 +98,17 @@ def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
         Force limit (N m) of every hand joint motor.
     seed : int
         Seed of the IK restarts for the lifted pose.
+    state : (int, int), optional
+        ``(snapshot id, object body)``: a :meth:`World.snapshot` taken with the object resting at
+        ``object_pose`` (and nothing else added); restored instead of rebuilding the simulation.
     """
-    world.reset_simulation()
-    body = world.add_object(obj.mesh, obj.spec.mass, object_pose, name=obj.name, friction=obj.spec.friction,
-                            visual=False)
+    if state is None:
+        world.reset_simulation()
+        body = world.add_object(obj.mesh, obj.spec.mass, object_pose, name=obj.name, friction=obj.spec.friction,
+                                visual=False)
+    else:
+        world.restore(state[0])
+        body = state[1]
     world.set_joints(joints)
     palm = world.hand.palm_link
     arm, hand = world.arm_joint_names, world.hand_joint_names
@@ -99,16 +124,26 @@ def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
     q_arm1 = ik.joints.as_map()
     world.set_joints(joints)
     world.drive_joints(q_arm0, ARM_FORCE)
-    world.drive_joints(squeeze_targets(grasp, joints, hand), finger_torque)
+    world.drive_joints(squeeze_targets(grasp, joints, hand), torque_bounds(hand, finger_torque))
     world.step(int(round(SQUEEZE_TIME / TIME_STEP)))
     T_obj_start = pose_to_matrix(world.object_pose(body))
     T_palm_obj0 = invert(world.link_pose(palm)) @ T_obj_start
     n_lift = int(round(LIFT_TIME / TIME_STEP))
-    for k in range(1, n_lift + 1):
-        a = k / n_lift
-        world.drive_joints({n: (1 - a) * q_arm0[n] + a * q_arm1[n] for n in arm}, ARM_FORCE)
+    n_hold = int(round(HOLD_TIME / TIME_STEP))
+
+    def slipped() -> float:
+        T = invert(world.link_pose(palm)) @ pose_to_matrix(world.object_pose(body))
+        return float(np.linalg.norm(T[:3, 3] - T_palm_obj0[:3, 3]))
+
+    aborted = False
+    for k in range(1, n_lift + n_hold + 1):
+        if k <= n_lift:
+            a = k / n_lift
+            world.drive_joints({n: (1 - a) * q_arm0[n] + a * q_arm1[n] for n in arm}, ARM_FORCE)
         world.step(1)
-    world.step(int(round(HOLD_TIME / TIME_STEP)))
+        if k % CHECK_EVERY == 0 and slipped() > ABORT_DISPLACEMENT:
+            aborted = True
+            break  # the object has left the hand: no need to simulate the rest
     T_palm = world.link_pose(palm)
     T_obj = pose_to_matrix(world.object_pose(body))
     T_palm_obj = invert(T_palm) @ T_obj
@@ -116,7 +151,9 @@ def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
     rot = float(rotation_angle(T_palm_obj[:3, :3], T_palm_obj0[:3, :3]))
     obj_rise = float(T_obj[2, 3] - T_obj_start[2, 3])
     hand_rise = float(T_palm[2, 3] - T_palm0[2, 3])
-    if hand_rise < 0.8 * LIFT_HEIGHT:
+    if aborted:
+        reason = f"object moved {disp:.3f} m in the hand (> {MAX_DISPLACEMENT} m; stopped early)"
+    elif hand_rise < 0.8 * LIFT_HEIGHT:
         reason = f"the arm did not lift the hand (rose {hand_rise:.3f} m)"
     elif disp > MAX_DISPLACEMENT:
         reason = f"object moved {disp:.3f} m in the hand (> {MAX_DISPLACEMENT} m)"

@@ -1,19 +1,24 @@
 """Kinematic grasp sampling for one grasp type (method.md A9, after Berenson et al.).
 
-For a grasp type (template) and an object resting at a pose, hand poses are sampled around the
-object: the palm approaches along the template's ``approach`` direction (object canonical frame,
-:func:`pregrasp_cli.geometry.canonical_frame`), rolled about it by a set of angles, tilted by a few
-degrees and shifted sideways. From each start pose the hand (fingers at ``joints_open``) moves
-along the approach until it touches the object (conservative advancement: the hand never moves
-further than the current hand-object distance, and at least ``APPROACH_STEP``), every step by arm
-IK. Then each finger closes on its own along the straight joint-space trajectory from
-``joints_open`` to ``joints_closed`` and stops at its first contact. A sample is kept when the
-robot is collision-free (table, object, arm and palm; links of two different fingers may touch,
-because the hand-authored closed poses let neighbouring fingers brush) and has at least two contacts; it is rated by
-:func:`pregrasp_cli.quality.evaluate_grasp`.
+Every template has a grasp frame (:mod:`pregrasp_cli.phases.grasp_frame`): a grasp centre
+between the thumb and the active fingertips, a closing axis from thumb to fingers and an approach
+axis. A sample maps that frame onto the object: the template's ``approach`` (object canonical
+frame, :func:`pregrasp_cli.geometry.canonical_frame`) gives the approach direction, a *closing
+direction* across the object is one of the object's box axes orthogonal to it (the shortest ones
+first, so that boxes are taken across their short dimension and flat objects at the table edge
+with the thumb under and the fingers on top), the approach is swung about the closing direction
+and pitched by a few degrees, and the grasp point is shifted along the remaining axis. The hand,
+fingers at ``joints_open``, starts ``STANDOFF`` back along the approach from the pose that puts
+the grasp centre on the object's box centre, and moves forward (conservative advancement, every
+step by arm IK) until a hand link touches the object or the table, or the grasp centre reaches
+the box centre. Each finger then closes from ``joints_open`` towards ``joints_closed`` and stops
+at the object (or the table). A sample is kept when the robot is collision-free (table, object,
+arm and palm; links of two different fingers may touch) and has at least two contacts; it is
+rated by :func:`pregrasp_cli.quality.evaluate_grasp`.
 
-Refinement levels (A9, "refine the sampling resolution"): level ``k`` uses ``4 * 2**k`` roll
-angles, a ``(2k+1) x (2k+1)`` grid of sideways offsets and, from level 1, tilts of the approach.
+Refinement levels (A9, "refine the sampling resolution"): level 0 tries the two shortest
+closing directions straight; level 1 adds every closing direction, swings of +-25 deg and
+offsets of +-25%; level 2 swings of +-50 deg, pitches of +-20 deg and offsets of +-40%.
 """
 
 from __future__ import annotations
@@ -23,14 +28,88 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pregrasp_cli import constants
-from pregrasp_cli.geometry import canonical_frame, hand_rotation, palm_rotation_in_hand, pose_to_matrix
+from pregrasp_cli.geometry import canonical_frame, invert, pose_to_matrix
 from pregrasp_cli.model import Contact, GraspType, JointState, Pose
 from pregrasp_cli.quality import GraspQuality, evaluate_grasp
 
-#: Palm-frame point standing for the palm centre (same as phases.poses.PALM_CENTRE).
-PALM_CENTRE = np.array([0.0, 0.0, 0.045])
-#: Gap (m) between the object's bounding sphere and the palm centre at a start pose.
-STANDOFF = 0.06
+# -- grasp frames of the templates -------------------------------------------------------
+
+#: A digit whose tip moves more than this (m) from open to closed takes part in the grasp.
+ACTIVE_MOTION = 0.015
+
+
+@dataclass(frozen=True)
+class GraspFrame:
+    """Where a template holds an object, in the palm-link frame (metres, unit vectors).
+
+    Attributes
+    ----------
+    centre : (3,) float
+        Grasp centre: the object's target point sits here.
+    closing : (3,) float
+        Unit closing axis, thumb tip -> active fingertips.
+    approach : (3,) float
+        Unit approach axis, orthogonal to ``closing``.
+    aperture : float
+        Thumb-to-fingers distance at ``joints_open``.
+    active : tuple of str
+        Names of the digits taking part.
+    """
+
+    centre: np.ndarray
+    closing: np.ndarray
+    approach: np.ndarray
+    aperture: float
+    active: tuple[str, ...]
+
+    def rotation_to(self, closing_world: np.ndarray, approach_world: np.ndarray) -> np.ndarray:
+        """(3, 3) palm rotation in the world mapping ``closing`` -> ``closing_world`` and
+        ``approach`` -> ``approach_world`` (both (3,), made orthonormal, closing kept exact)."""
+        c = np.asarray(closing_world, dtype=float)
+        c = c / np.linalg.norm(c)
+        a = np.asarray(approach_world, dtype=float)
+        a = a - (a @ c) * c
+        a = a / np.linalg.norm(a)
+        world = np.column_stack((c, a, np.cross(c, a)))
+        palm = np.column_stack((self.closing, self.approach, np.cross(self.closing, self.approach)))
+        return world @ palm.T
+
+
+def _tips_in_palm(world, joints) -> dict[str, np.ndarray]:
+    world.set_joints(joints)
+    T_palm_world = invert(world.link_pose(world.hand.palm_link))
+    return {f.name: (T_palm_world @ np.r_[world.link_pose(f.tip_link)[:3, 3], 1.0])[:3] for f in world.hand.fingers}
+
+
+def grasp_frame(world, grasp: GraspType) -> GraspFrame:
+    """The :class:`GraspFrame` of ``grasp`` on ``world``'s hand (the hand joints are left at ``joints_open``)."""
+    hand = world.hand
+    thumb = next(f.name for f in hand.fingers if f.role == "thumb")
+    closed = _tips_in_palm(world, grasp.joints_closed)
+    half_state = {n: 0.5 * (a + b) for n, a, b in zip(grasp.joints_open.names, grasp.joints_open.positions,
+                                                       grasp.joints_closed.as_map().values())} \
+        if grasp.joints_open.names == grasp.joints_closed.names else grasp.joints_closed
+    half = _tips_in_palm(world, half_state)
+    opened = _tips_in_palm(world, grasp.joints_open)
+    moving = [f.name for f in hand.fingers if f.name != thumb
+              and np.linalg.norm(closed[f.name] - opened[f.name]) > ACTIVE_MOTION]
+    fingers = moving or [f.name for f in hand.fingers if f.name != thumb]
+    f_open = np.mean([opened[n] for n in fingers], axis=0)
+    f_half = np.mean([half[n] for n in fingers], axis=0)
+    closing = f_open - opened[thumb]
+    aperture = float(np.linalg.norm(closing))
+    closing = closing / aperture
+    a = np.asarray(hand.approach_axis, dtype=float)
+    a = a - (a @ closing) * closing
+    a = a / np.linalg.norm(a)
+    centre = 0.5 * (half[thumb] + f_half)
+    return GraspFrame(centre, closing, a, aperture, (thumb, *fingers))
+
+
+# -- sampling ---------------------------------------------------------------------------------
+
+#: Distance (m) the hand starts back along the approach from its target pose.
+STANDOFF = 0.08
 #: Joint-space steps of the finger-closing trajectory.
 CLOSE_STEPS = 16
 #: A link closer than this touches (method.md Part C item 3).
@@ -38,7 +117,15 @@ CONTACT_TOL = constants.CONTACT_DISTANCE
 #: Contacts closer than this on the same link are merged (m).
 CONTACT_MERGE = 0.004
 MAX_APPROACH_STEPS = 40
-TILTS_DEG = (0.0, 20.0, -20.0)
+#: From the side, the grasp centre is aimed this far (m) into the object's near face; the hand
+#: then keeps approaching until it touches the object or the table (at most the object's depth).
+GRASP_DEPTH = 0.02
+#: (swings deg, pitches deg, offsets as fractions of the object's extent, all closings?) per level
+LEVELS = (
+    ((0.0,), (0.0,), (0.0,), False),
+    ((0.0, 25.0, -25.0), (0.0,), (0.0, 0.25, -0.25), True),
+    ((0.0, 25.0, -25.0, 50.0, -50.0), (0.0, 20.0, -20.0), (0.0, 0.2, -0.2, 0.4, -0.4), True),
+)
 
 
 @dataclass
@@ -48,14 +135,16 @@ class GraspSample:
     grasp_type: str
     level: int
     index: int
-    roll: float
-    tilt: float
-    offset: tuple[float, float]
+    closing: int  # index into GraspSampler.closings(grasp)
+    swing: float  # rad about the closing direction
+    pitch: float  # rad about the third axis
+    offset: float  # fraction of the object's extent along the third axis
     hand_pose: np.ndarray  # (4, 4) world pose of the palm link
     joints: JointState  # arm and hand
     contacts: list[Contact] = field(default_factory=list)
     quality: GraspQuality | None = None
     reason: str = ""
+    closing_world: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     @property
     def stable(self) -> bool:
@@ -65,15 +154,9 @@ class GraspSample:
     def epsilon(self) -> float:
         return 0.0 if self.quality is None else float(self.quality.epsilon_l1)
 
-
-def _perp_basis(d: np.ndarray, hint: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two unit vectors (3,) orthogonal to ``d`` and each other; the first along ``hint``'s part."""
-    u = hint - (hint @ d) * d
-    if np.linalg.norm(u) < 1e-6:
-        u = np.eye(3)[int(np.argmin(np.abs(d)))]
-        u = u - (u @ d) * d
-    u = u / np.linalg.norm(u)
-    return u, np.cross(d, u)
+    def describe(self) -> dict:
+        return {"level": self.level, "index": self.index, "closing": list(self.closing_world),
+                "swing": self.swing, "pitch": self.pitch, "offset": self.offset}
 
 
 def _rotate(v: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
@@ -82,29 +165,22 @@ def _rotate(v: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
             + axis * (axis @ v) * (1 - np.cos(angle)))
 
 
-def sample_specs(level: int, rng: np.random.Generator) -> list[tuple[float, float, tuple[float, float]]]:
-    """(roll rad, tilt rad, (offset u, offset v) as fractions of the object's size) of one level.
+def sample_specs(level: int, n_closings: int) -> list[tuple[int, float, float, float]]:
+    """(closing index, swing rad, pitch rad, offset fraction) of one refinement level.
 
     Parameters
     ----------
     level : int
-        Refinement level, >= 0.
-    rng : numpy.random.Generator
-        Jitters the roll angles (by up to a quarter of their spacing) so that levels differ.
+        Refinement level, 0 .. len(LEVELS) - 1 (larger values use the last level).
+    n_closings : int
+        Number of closing directions of the grasp type on this object (ordered, best first).
     """
-    n_roll = 4 * 2 ** level
-    spacing = 2 * np.pi / n_roll
-    rolls = np.arange(n_roll) * spacing + (rng.uniform(-0.25, 0.25) * spacing if level else 0.0)
-    tilts = (0.0,) if level == 0 else TILTS_DEG[: 1 + 2 * min(level, 1)]
-    grid = np.linspace(-0.3, 0.3, 2 * level + 1) if level else np.zeros(1)
-    specs = []
-    for ou in grid:
-        for ov in grid:
-            for t in tilts:
-                for r in rolls:
-                    specs.append((float(r), float(np.radians(t)), (float(ou), float(ov))))
-    # centre offsets and untilted first: the closest to the template is tried first
-    specs.sort(key=lambda s: (abs(s[2][0]) + abs(s[2][1]), abs(s[1])))
+    swings, pitches, offsets, every = LEVELS[min(int(level), len(LEVELS) - 1)]
+    ks = range(n_closings if every else min(2, n_closings))
+    specs = [(k, float(np.radians(s)), float(np.radians(p)), float(o))
+             for o in offsets for p in pitches for s in swings for k in ks]
+    # nearest to the template first: small offsets, pitches and swings, then the closing order
+    specs.sort(key=lambda s: (abs(s[3]) + abs(s[2]) + abs(s[1]), s[0]))
     return specs
 
 
@@ -140,10 +216,9 @@ class GraspSampler:
         self.center = self.T_world_object[:3, :3] @ np.asarray(center_local, dtype=float) + self.T_world_object[:3, 3]
         self.box_center = self.canonical.T_world_canonical[:3, 3]
         self.radius = float(np.max(np.linalg.norm(self.vertices_world - self.box_center, axis=1)))
-        hand = world.hand
-        self.R_hand_palm = palm_rotation_in_hand(hand.approach_axis, hand.finger_axis)
         self.hand_links = self._hand_links()
         self.finger_links = self._finger_links()
+        self._frames: dict[str, GraspFrame] = {}
 
     # -- links ------------------------------------------------------------------------------
 
@@ -179,37 +254,71 @@ class GraspSampler:
 
     # -- poses ------------------------------------------------------------------------------
 
+    def frame(self, grasp: GraspType) -> GraspFrame:
+        """The template's grasp frame (cached per grasp type)."""
+        if grasp.name not in self._frames:
+            keep = self.world.get_joints(self.world.hand_joint_names)
+            self._frames[grasp.name] = grasp_frame(self.world, grasp)
+            self.world.set_joints(keep)
+        return self._frames[grasp.name]
+
     def approach_world(self, grasp: GraspType) -> np.ndarray:
         """(3,) unit approach direction of ``grasp`` in the world."""
         d = self.canonical.T_world_canonical[:3, :3] @ np.asarray(grasp.approach, dtype=float)
         return d / np.linalg.norm(d)
 
-    def start_pose(self, grasp: GraspType, roll: float, tilt: float, offset: tuple[float, float]) -> np.ndarray:
-        """(4, 4) world pose of the palm link at the start of one sample's approach."""
+    def closings(self, grasp: GraspType) -> list[np.ndarray]:
+        """World closing directions (3,) for ``grasp``: the object's box axes (both signs) orthogonal
+        to the approach, those whose extent fits the open hand first, shortest first; for a vertical
+        axis the thumb-under sign (+z) first."""
         d = self.approach_world(grasp)
+        R = self.canonical.T_world_canonical[:3, :3]
+        aperture = self.frame(grasp).aperture
+        out = []
+        for i in range(3):
+            axis = R[:, i]
+            if abs(axis @ d) > 0.5:
+                continue
+            extent = float(self.canonical.dims[i])
+            for sign in ((1.0, -1.0) if i == 2 else (-1.0, 1.0)):
+                out.append((extent > aperture - 0.01, extent, -sign if i == 2 else sign, sign * axis))
+        out.sort(key=lambda t: t[:3])
+        return [t[3] for t in out]
+
+    def target_pose(self, grasp: GraspType, closing: np.ndarray, swing: float, pitch: float,
+                    offset: float) -> np.ndarray:
+        """(4, 4) palm pose putting the grasp centre on the (shifted) box centre."""
+        fr = self.frame(grasp)
+        d = self.approach_world(grasp)
+        c = np.asarray(closing, dtype=float)
+        d = d - (d @ c) * c
+        d = d / np.linalg.norm(d)
+        third = np.cross(c, d)
+        if swing:
+            d = _rotate(d, c, swing)
+        if pitch:
+            c, d = _rotate(c, third, pitch), _rotate(d, third, pitch)
+        R = fr.rotation_to(c, d)
         R_c = self.canonical.T_world_canonical[:3, :3]
-        u, v = _perp_basis(d, R_c[:, 0] if abs(d[2]) > 0.7 else np.array([0.0, 0.0, 1.0]))
-        if tilt:
-            d = _rotate(d, v, tilt)
-            u, v = _perp_basis(d, u)
-        w = np.cos(roll) * u + np.sin(roll) * v
-        R_world_palm = hand_rotation(d, w) @ self.R_hand_palm
-        dims = self.canonical.dims
-        target = (self.box_center + offset[0] * float(np.max(dims)) * u + offset[1] * float(np.max(dims)) * v
-                  - d * (self.radius + STANDOFF))
+        extent = float(np.abs(R_c.T @ third) @ self.canonical.dims)
+        point = self.box_center + offset * extent * third
+        if abs(d[2]) < 0.7:  # from the side: aim at the near part (the overhang at a table edge)
+            depth = float(np.abs(R_c.T @ d) @ self.canonical.dims) / 2
+            point = point - d * max(0.0, depth - GRASP_DEPTH)
         T = np.eye(4)
-        T[:3, :3] = R_world_palm
-        T[:3, 3] = target - R_world_palm @ PALM_CENTRE
+        T[:3, :3] = R
+        T[:3, 3] = point - R @ fr.centre
         return T
 
     # -- adaptation -------------------------------------------------------------------------
 
-    def _distance(self, links: list[str] | None = None, limit: float = 0.5) -> float:
+    def _distance(self, links: list[str] | None = None, limit: float = 0.5, table: bool = False) -> float:
         w = self.world
+        bodies = (self.body, w.table) if table else (self.body,)
         if links is None:
-            rows = w.closest_points(w.robot, self.body, limit)
+            rows = [c for b in bodies for c in w.closest_points(w.robot, b, limit)]
         else:
-            rows = [c for n in links for c in w.closest_points(w.robot, self.body, limit, link_a=n)]
+            rows = [c for b in bodies for n in links for c in w.closest_points(w.robot, b, limit, link_a=n)]
         return min((c.distance for c in rows), default=limit)
 
     def _ik(self, T: np.ndarray, seed: JointState, tries: int) -> JointState | None:
@@ -219,25 +328,29 @@ class GraspSampler:
     def adapt(self, grasp: GraspType, level: int, index: int, spec) -> GraspSample:
         """Approach, close the fingers, collect contacts, check collisions and rate one sample."""
         w = self.world
-        roll, tilt, offset = spec
-        T = self.start_pose(grasp, roll, tilt, offset)
-        sample = GraspSample(grasp.name, level, index, roll, tilt, offset, T, w.get_joints())
+        k, swing, pitch, offset = spec
+        closing = self.closings(grasp)[k]
+        T_goal = self.target_pose(grasp, closing, swing, pitch, offset)
+        d = T_goal[:3, :3] @ self.frame(grasp).approach
+        T = T_goal.copy()
+        T[:3, 3] -= d * STANDOFF
+        sample = GraspSample(grasp.name, level, index, k, swing, pitch, offset, T, w.get_joints(),
+                             closing_world=tuple(float(x) for x in closing))
         w.set_joints(grasp.joints_open)
         q_arm = self._ik(T, self.arm_seed, 3)
         if q_arm is None:
             sample.reason = "start pose unreachable"
             return sample
-        d = self.approach_dir_of(T)
-        travel, touched = 0.0, False
-        max_travel = 2 * self.radius + STANDOFF
+        if self._distance(self.hand_links, 0.05, table=True) < -constants.MAX_PENETRATION:
+            sample.reason = "start pose in collision"
+            return sample
+        travel = 0.0
+        limit = STANDOFF + (2 * self.radius if abs(d[2]) < 0.7 else 0.0)
         for _ in range(MAX_APPROACH_STEPS):
-            dist = self._distance(self.hand_links)
-            if dist <= CONTACT_TOL:
-                touched = True
+            dist = self._distance(self.hand_links, table=True)
+            if dist <= CONTACT_TOL or travel >= limit - 1e-9:
                 break
-            step = max(dist - 0.5 * CONTACT_TOL, constants.APPROACH_STEP)
-            if travel + step > max_travel:
-                break
+            step = min(max(dist - 0.5 * CONTACT_TOL, constants.APPROACH_STEP), limit - travel)
             travel += step
             T = T.copy()
             T[:3, 3] += d * step
@@ -245,9 +358,6 @@ class GraspSampler:
             if q_arm is None:
                 sample.reason = "approach left the arm's reach"
                 return sample
-        if not touched:
-            sample.reason = "the hand never touched the object"
-            return sample
         sample.hand_pose = w.link_pose(w.hand.palm_link)
         self._close_fingers(grasp)
         sample.joints = w.get_joints()
@@ -264,11 +374,6 @@ class GraspSampler:
                                         vertices=self.vertices_world, linf=False)
         sample.reason = sample.quality.reason
         return sample
-
-    def approach_dir_of(self, T_world_palm: np.ndarray) -> np.ndarray:
-        """(3,) world approach direction of a palm pose (the hand's approach axis)."""
-        a = T_world_palm[:3, :3] @ np.asarray(self.world.hand.approach_axis, dtype=float)
-        return a / np.linalg.norm(a)
 
     def _close_fingers(self, grasp: GraspType) -> None:
         """Close each finger along open -> closed; a joint stops once a link at or below it touches.
@@ -294,7 +399,7 @@ class GraspSampler:
                 w.set_joints({j: q_open.get(j, prev[j]) + a * (q_closed.get(j, prev[j]) - q_open.get(j, prev[j]))
                               for j in free})
                 for i in range(frozen[name], len(chain)):
-                    dist = self._distance(link_of[name][i], 0.05)
+                    dist = self._distance(link_of[name][i], 0.05, table=True)
                     if dist < -constants.MAX_PENETRATION:
                         w.set_joints({j: prev[j] for j in chain[i:]})
                     if dist <= CONTACT_TOL:

@@ -21,7 +21,7 @@ import numpy as np
 
 from pregrasp_cli import constants
 from pregrasp_cli.errors import InputError
-from pregrasp_cli.geometry import invert, matrix_to_quat, rotation_angle
+from pregrasp_cli.geometry import invert, matrix_to_quat
 from pregrasp_cli.model import FingerSpec, JointState
 from pregrasp_cli.sim.shapes import silence_stdout
 
@@ -34,6 +34,9 @@ REFINE_CALLS = 4
 FINGER_TOLERANCE = 3e-4  # m: finger IK stops when the tip is this close
 FINGER_LAMBDA = 0.001  # DLS damping (m)
 FINGER_MAX_STEP = 0.3  # rad per iteration
+STALL_RATIO = 0.8  # fail_fast: a refinement call must cut the error below this fraction of the last one
+STALL_FACTOR = 4.0  # fail_fast: ... while the error still exceeds this many times the tolerance
+HOPELESS = 0.05  # m: fail_fast: no random restart after a first attempt ending farther than this
 
 
 @dataclass(frozen=True)
@@ -64,7 +67,14 @@ class IKResult:
 
 
 def _errors(T_a: np.ndarray, T_b: np.ndarray) -> tuple[float, float]:
-    return float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])), rotation_angle(T_a[:3, :3], T_b[:3, :3])
+    """Position (m) and rotation angle (rad) between two (4, 4) poses."""
+    R = T_a[:3, :3].T @ T_b[:3, :3]
+    c = (np.trace(R) - 1.0) / 2.0
+    if c > 0.999:  # small angles: arcsin of the skew part is exact where arccos loses digits
+        angle = float(np.arcsin(min(1.0, np.linalg.norm([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / 2)))
+    else:
+        angle = float(np.arccos(np.clip(c, -1.0, 1.0)))
+    return float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])), angle
 
 
 def _into_limits(q: np.ndarray, limits: np.ndarray) -> np.ndarray:
@@ -80,13 +90,20 @@ def _into_limits(q: np.ndarray, limits: np.ndarray) -> np.ndarray:
 
 def arm_ik(world: World, link: str, T_target: np.ndarray, *, seed: JointState | None = None,
            max_tries: int = 5, rng: np.random.Generator | int | None = None,
-           collision_free: bool = False, apply: bool = False) -> IKResult:
+           collision_free: bool = False, apply: bool = False, fail_fast: bool = False) -> IKResult:
     """Arm joints that put the frame of robot link ``link`` at ``T_target`` (4, 4) in the world.
 
     Hand joints stay as they are. The first attempt starts from ``seed`` (default: the current arm
     configuration), the others from configurations drawn uniformly within the limits by ``rng``
     (a Generator or an int seed; default 0). With ``collision_free`` a solution must also pass
     :meth:`World.robot_in_collision`. The robot is put back unless ``apply`` and success.
+
+    ``fail_fast`` gives up early on targets that are very likely unreachable (the answer may then
+    differ from the default on hard targets): a flange target farther from the first arm joint
+    than the arm's length (:func:`arm_reach`) fails without calling the solver; a refinement
+    that stalls (less than ``STALL_RATIO`` improvement while still above ``STALL_FACTOR`` times
+    the tolerance) ends the attempt; and no random restart follows a first attempt that ended
+    more than ``HOPELESS`` metres away.
     """
     p, robot = world._p, world.robot
     arm = world.arm_joint_names
@@ -114,21 +131,39 @@ def arm_ik(world: World, link: str, T_target: np.ndarray, *, seed: JointState | 
         rng = np.random.default_rng(0 if rng is None else rng)
     seed_q = np.array(start.positions if seed is None else [seed.as_map()[n] for n in arm], dtype=float)
 
+    def put(qv) -> None:
+        for j, v in zip(arm_idx, qv):
+            p.resetJointState(robot, j, float(v), 0.0)
+
+    if fail_fast and ik_link == world.flange:
+        reach = arm_reach(world)
+        d = float(np.linalg.norm(T_goal[:3, 3] - _joint_origin(world, arm_idx[0])))
+        if d > reach + constants.IK_POSITION_TOLERANCE:
+            return IKResult(False, JointState(arm, tuple(start.positions)), d - reach, np.inf,
+                            f"not reached: {d:.3f} m from the first arm joint, beyond the arm's reach {reach:.3f} m", 0)
+
     best: tuple[tuple, IKResult] | None = None
     result = None
     tries = 0
+    tol_p, tol_a = constants.IK_POSITION_TOLERANCE, constants.IK_ORIENTATION_TOLERANCE
     for attempt in range(max(1, max_tries)):
+        if fail_fast and attempt > 0 and best is not None and best[1].position_error > HOPELESS:
+            break
         tries = attempt + 1
         q = seed_q if attempt == 0 else rng.uniform(limits[:, 0], limits[:, 1])
-        world.set_joints(dict(zip(arm, q)), couple=False)
+        put(q)
         err_p = err_a = np.inf
         for _ in range(REFINE_CALLS):
             sol = np.asarray(p.calculateInverseKinematics(robot, ik_link, goal_pos, goal_orn, jointDamping=damping,
                                                           maxNumIterations=100, residualThreshold=1e-7))[dof]
             q = _into_limits(sol, limits)
-            world.set_joints(dict(zip(arm, q)), couple=False)
-            err_p, err_a = _errors(world.body_link_pose(robot, ik_link), T_goal)
-            if err_p <= constants.IK_POSITION_TOLERANCE * 0.2 and err_a <= constants.IK_ORIENTATION_TOLERANCE * 0.2:
+            put(q)
+            prev = err_p + 0.1 * err_a
+            err_p, err_a = _errors(_link_frame(p, robot, ik_link), T_goal)
+            if err_p <= tol_p * 0.2 and err_a <= tol_a * 0.2:
+                break
+            now = err_p + 0.1 * err_a
+            if fail_fast and (err_p > STALL_FACTOR * tol_p or err_a > STALL_FACTOR * tol_a) and now > STALL_RATIO * prev:
                 break
         joints = JointState(arm, tuple(q))
         reason = ""
@@ -147,8 +182,48 @@ def arm_ik(world: World, link: str, T_target: np.ndarray, *, seed: JointState | 
         b = best[1]
         result = IKResult(False, b.joints, b.position_error, b.angle_error, b.reason, tries)
     if not (apply and result.success):
-        world.set_joints(start, couple=False)
+        put(start.positions)
     return result
+
+
+def _joint_origin(world: World, j: int) -> np.ndarray:
+    """(3,) world position of joint ``j``'s frame (its child link frame origin)."""
+    return np.asarray(world._p.getLinkState(world.robot, j, computeForwardKinematics=1)[4])
+
+
+def arm_reach(world: World) -> float:
+    """Upper bound (m) on the distance from the first arm joint's origin to the flange origin.
+
+    The sum of the (configuration-independent) distances between consecutive link frames from the
+    first arm joint's child link to the flange; cached on the World.
+    """
+    cached = getattr(world, "_pregrasp_arm_reach", None)
+    if cached is not None:
+        return cached
+    chain, probe = [], world.flange
+    first = world.joint_index[world.arm_joint_names[0]]
+    while probe >= 0:
+        chain.append(probe)
+        if probe == first:
+            break
+        probe = world._parent[probe]
+    pts = [_joint_origin(world, j) for j in reversed(chain)]
+    reach = float(sum(np.linalg.norm(b - a) for a, b in zip(pts, pts[1:])))
+    world._pregrasp_arm_reach = reach
+    return reach
+
+
+def _link_frame(p, robot: int, link: int) -> np.ndarray:
+    """(4, 4) world pose of a robot link frame (fast path of World.body_link_pose for link >= 0)."""
+    if link < 0:
+        pos, orn = p.getBasePositionAndOrientation(robot)
+    else:
+        st = p.getLinkState(robot, link, computeForwardKinematics=1)
+        pos, orn = st[4], st[5]
+    T = np.eye(4)
+    T[:3, :3] = np.asarray(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+    T[:3, 3] = pos
+    return T
 
 
 def finger_ik(world: World, finger: FingerSpec, target: np.ndarray, *, iterations: int = 30,
@@ -224,4 +299,4 @@ def _dls(p, robot, tip, local, q_all, zeros, cols, free, followers, limits, q, t
     return (q.copy(), err) if err < best_err else (best_q, best_err)
 
 
-__all__ = ["IKResult", "arm_ik", "finger_ik"]
+__all__ = ["IKResult", "arm_ik", "arm_reach", "finger_ik"]

@@ -9,11 +9,11 @@ joints:
   positions: [0.0, 0.0, 0.0, 0.1, 0.1, 0.1, 0.0, 0.1, 0.1, 0.1, 0.0, 0.1, 0.1, 0.1, 0.1, 0.0, 0.1, 0.1,
     0.1, 0.0, 0.2, 0.0, 0.0, 0.0]
 start_poses:
-- surface_point: [0.08, 0.065, 0.0]
+- surface_point: [0.08, 0.065, 0.005]
   offset: [-0.0, 0.04, -0.0]
   example_dims: [0.44, 0.13, 0.03]
   roll_axis: [0.0, -1.0, 0.0]
-  yaw_axis: [-1.0, 0.0, 0.0]
+  yaw_axis: [0.0, 0.0, -1.0]
 constraints:
   min_finger_contacts: 3
   collision_free_arm: true

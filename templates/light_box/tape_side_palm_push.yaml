@@ -13,7 +13,7 @@ start_poses:
   offset: [-0.0, 0.04, -0.0]
   example_dims: [0.15, 0.06, 0.07]
   roll_axis: [0.0, -1.0, 0.0]
-  yaw_axis: [-1.0, 0.0, 0.0]
+  yaw_axis: [0.0, 0.0, -1.0]
 constraints:
   min_finger_contacts: 3
   collision_free_arm: true

@@ -1,0 +1,335 @@
+"""The replaying checks of ``pregrasp verify``: trajectory, slide and grasp (see the package docstring)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from pregrasp_cli import constants
+from pregrasp_cli.errors import PregraspError
+from pregrasp_cli.geometry import invert, pose_to_matrix, project_to_surface, tilt_angle, transform_points
+from pregrasp_cli.model import JointState
+from pregrasp_cli.verify.base import (
+    ANGLE_TOLERANCE, EPSILON_ABS, EPSILON_REL, FAIL, LIMIT_EPS, LINK_TOLERANCE, MAX_TILT, OBJECT_TOLERANCE, PASS,
+    POSITION_TOLERANCE, RESOLUTION, SURFACE_TOLERANCE, SURFACE_TOLERANCE_CONCAVE, Check, _Ctx, _fail, _pose,
+    _pose_error, _skip, _world,
+)
+
+# -- trajectory -------------------------------------------------------------------------------
+
+
+def _segments(ctx: _Ctx) -> list[tuple[str, np.ndarray, tuple[str, ...]]]:
+    """(name, (n, d) positions, joint names) per segment; InputError-free: bad data raise ValueError."""
+    out = []
+    for i, seg in enumerate(ctx.plan["trajectory"].get("segments") or []):
+        wps = [JointState.from_dict(w, file=ctx.source, where=f"trajectory.segments[{i}].waypoints[{k}]")
+               for k, w in enumerate(seg.get("waypoints") or [])]
+        if not wps:
+            out.append((str(seg.get("name", i)), np.zeros((0, 0)), ()))
+            continue
+        names = wps[0].names
+        if any(w.names != names for w in wps):
+            raise ValueError(f"trajectory.segments[{i}]: waypoints name different joints")
+        out.append((str(seg.get("name", i)), np.array([w.positions for w in wps], float), names))
+    return out
+
+
+def check_trajectory_limits(ctx: _Ctx, world) -> Check:
+    """Every waypoint inside the URDF joint limits (interpolated points then are too: the box is convex)."""
+    segs = ctx.extra["segments"]
+    worst, where, n = 0.0, "", 0
+    for name, q, names in segs:
+        if not len(q):
+            continue
+        lim = world.joint_limits(names)
+        over = np.maximum(lim[:, 0] - q, q - lim[:, 1])
+        n += len(q)
+        k, j = np.unravel_index(int(np.argmax(over)), over.shape)
+        if over[k, j] > worst:
+            worst, where = float(over[k, j]), f"{name} waypoint {k}: {names[j]} = {q[k, j]:.4f} " \
+                                              f"(limits {lim[j, 0]:.4f}..{lim[j, 1]:.4f})"
+    empty = [name for name, q, _ in segs if not len(q)]
+    ok = worst <= LIMIT_EPS and n > 0 and not empty
+    detail = where if worst > LIMIT_EPS else ("empty segments: " + ", ".join(empty) if empty else "")
+    return Check("trajectory.limits", PASS if ok else FAIL, {"max_violation": worst, "waypoints": n}, LIMIT_EPS,
+                 "World.joint_limits per waypoint", detail)
+
+
+def _object_rule(name: str) -> str:
+    """Where the object is during a segment: ``lift`` held by the palm; ``slide`` (the push itself,
+    checked by the physics replay) ignored; ``home``/``pre-slide`` at pose_initial; else at the grasp pose."""
+    n = name.lower()
+    if "lift" in n:
+        return "attached"
+    if "slide" in n and "->" not in n:
+        return "ignored"
+    if n.startswith("home") or n.endswith(("pre-slide", "slide-start", "slide")):
+        return "initial"
+    return "final"
+
+
+def check_trajectory_collision(ctx: _Ctx, world) -> Check:
+    """Interpolate at <= RESOLUTION rad and check every configuration with World.collision_fn."""
+    plan, segs = ctx.plan, ctx.extra["segments"]
+    T_init = pose_to_matrix(ctx.trial.pose_initial)
+    final = (plan.get("grasp") or {}).get("object_pose") or (plan.get("slide") or {}).get("object_pose_final")
+    T_final = _pose(final, "grasp.object_pose", ctx.source) if final else T_init
+    obj = ctx.trial.obj
+    body = world.add_object(obj.mesh, obj.spec.mass, T_init, name=obj.name, visual=False)
+    checked, colliding, first, max_step = 0, 0, None, 0.0
+    rules = {}
+    for name, q, names in segs:
+        if not len(q):
+            continue
+        rule = rules[name] = _object_rule(name)
+        moving = [j for j in range(len(names)) if np.ptp(q[:, j]) > 1e-12] or list(range(len(names)))
+        world.set_joints(dict(zip(names, q[0])), couple=False)
+        world.set_object_pose(body, T_final if rule in ("final", "attached") else T_init)
+        mnames = [names[j] for j in moving]
+        kw: dict[str, Any] = {"body_tol": {body: OBJECT_TOLERANCE}}
+        if rule == "attached":
+            kw = {"attached": (body, world.hand.palm_link), "body_tol": {body: OBJECT_TOLERANCE,
+                                                                            world.table: OBJECT_TOLERANCE}}
+        elif rule == "ignored":
+            kw = {"ignore_bodies": [body]}
+        collide = world.collision_fn(mnames, **kw)
+        qm = q[:, moving]
+        if len(q) > 1:
+            max_step = max(max_step, float(np.max(np.abs(np.diff(q, axis=0)))))
+        for k in range(len(qm)):
+            pts = [qm[k]] if k == 0 else _between(qm[k - 1], qm[k])
+            for x in pts:
+                checked += 1
+                if collide(x):
+                    colliding += 1
+                    if first is None:
+                        first = (name, k, _describe(world, body, rule))
+    ok = colliding == 0 and checked > 0
+    detail = "" if first is None else f"first in {first[0]} near waypoint {first[1]}: {first[2]}"
+    return Check("trajectory.collision", PASS if ok else FAIL,
+                 {"configurations": checked, "colliding": colliding, "max_waypoint_step": max_step,
+                  "object": rules},
+                 {"resolution": RESOLUTION, "penetration": constants.MAX_PENETRATION, "object": OBJECT_TOLERANCE},
+                 "World.collision_fn on linear interpolation", detail)
+
+
+def _between(a: np.ndarray, b: np.ndarray) -> list[np.ndarray]:
+    """Points after ``a`` up to and including ``b``, at most RESOLUTION apart (max-norm)."""
+    n = max(1, math.ceil(float(np.max(np.abs(b - a))) / RESOLUTION - 1e-9))
+    return [a + (b - a) * (i / n) for i in range(1, n + 1)]
+
+
+def _describe(world, body: int, rule: str) -> str:
+    """The deepest penetration at the robot's current configuration (collision_fn left it there)."""
+    hits = world.robot_collisions(exclude=[body] if rule == "ignored" else [], tol=constants.MAX_PENETRATION)
+    if not hits:
+        return "the held object penetrates the scene" if rule == "attached" else "collision"
+    link, other, d = min(hits, key=lambda h: h[2])
+    return f"{link} with {other} ({-d * 1000:.1f} mm)"
+
+
+# -- slide ------------------------------------------------------------------------------------
+
+
+def check_slide_replay(ctx: _Ctx) -> Check:
+    """Replay the recorded push on a fresh World; compare object poses along the way and at the end."""
+    from pregrasp_cli.phases import slide_physics as sp
+
+    s, src = ctx.plan["slide"], ctx.source
+    T_final_rec = _pose(s["object_pose_final"], "slide.object_pose_final", src)
+    T0 = _pose(s.get("object_pose_initial") or ctx.plan["object"]["pose_initial"], "slide.object_pose_initial", src)
+    wps = s.get("waypoints") or []
+    tol = {"position": POSITION_TOLERANCE, "angle_deg": math.degrees(ANGLE_TOLERANCE)}
+    if not wps:
+        if not s.get("already_in_region"):
+            ctx.extra["T_slide_final"] = T_final_rec
+            return _skip("slide.replay", "no push recorded (the slide phase found no verified path)")
+        d, a = _pose_error(T0, T_final_rec)
+        ctx.extra["T_slide_final"] = T0
+        ok = d <= POSITION_TOLERANCE and a <= ANGLE_TOLERANCE
+        return Check("slide.replay", PASS if ok else FAIL, {"final_position_error": d, "final_angle_error_deg":
+                     math.degrees(a)}, tol, "no push (already in F): final pose == initial pose")
+    palm = [_pose(w["hand_pose_commanded"], f"slide.waypoints[{k}].hand_pose_commanded", src)
+            for k, w in enumerate(wps)]
+    times = [float(w["t"]) for w in wps]
+    j0 = JointState.from_dict(wps[0]["joints"], file=src, where="slide.waypoints[0].joints").as_map()
+    press = np.asarray(s["press_direction"], float)
+    obj = ctx.trial.obj
+    with _world(ctx) as world:
+        arm = set(world.arm_joint_names)
+        hand = {n: v for n, v in j0.items() if n not in arm}
+        sim = sp.push(world, obj.mesh, obj.spec.mass, T0, palm, times, hand, press, friction=obj.spec.friction)
+    errs = [_pose_error(T, _pose(w["object_pose"], f"slide.waypoints[{k}].object_pose", src))
+            for k, (T, w) in enumerate(zip(sim["object_poses"], wps))]
+    path_d = max(e[0] for e in errs)
+    path_a = max(e[1] for e in errs)
+    d, a = _pose_error(sim["T_final"], T_final_rec)
+    ctx.extra["T_slide_final"] = sim["T_final"]
+    worst = int(np.argmax([max(e[0] / POSITION_TOLERANCE, e[1] / ANGLE_TOLERANCE) for e in errs]))
+    ok = max(d, path_d) <= POSITION_TOLERANCE and max(a, path_a) <= ANGLE_TOLERANCE
+    detail = "" if ok else (f"final pose {d * 1000:.1f} mm / {math.degrees(a):.1f} deg from the recorded one; "
+                            f"worst waypoint {worst}: {errs[worst][0] * 1000:.1f} mm / "
+                            f"{math.degrees(errs[worst][1]):.1f} deg")
+    return Check("slide.replay", PASS if ok else FAIL,
+                 {"final_position_error": d, "final_angle_error_deg": math.degrees(a), "path_position_error": path_d,
+                  "path_angle_error_deg": math.degrees(path_a), "waypoints": len(wps),
+                  "contact_fraction": float(np.mean(sim["contact"]))},
+                 tol, "slide_physics.push on a fresh World along the recorded commanded palm poses", detail)
+
+
+def _inside(poly: np.ndarray, p: np.ndarray) -> bool:
+    """Even-odd ray test, boundary counted inside (any simple polygon)."""
+    if _boundary_distance(poly, p) <= 1e-9:
+        return True
+    x, y, inside = p[0], p[1], False
+    for i in range(len(poly)):
+        (x1, y1), (x2, y2) = poly[i - 1], poly[i]
+        if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
+            inside = not inside
+    return inside
+
+
+def _boundary_distance(poly: np.ndarray, p: np.ndarray) -> float:
+    a, b = poly, np.roll(poly, -1, axis=0)
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18), 0, 1)
+    return float(np.min(np.linalg.norm(p - (a + t[:, None] * ab), axis=1)))
+
+
+def check_slide_region(ctx: _Ctx) -> Check:
+    """The (replayed) final pose: mesh centroid inside F, upright within 10 deg, overhang in bounds."""
+    s = ctx.plan["slide"]
+    region = s.get("final_region") or {}
+    if isinstance(region, list):  # the bare polygon of conventions.md
+        region = {"polygon": region}
+    poly = np.asarray(region.get("polygon") or [], float).reshape(-1, 2)
+    T = ctx.extra.get("T_slide_final")
+    if T is None:
+        T = _pose(s["object_pose_final"], "slide.object_pose_final", ctx.source)
+    mesh = ctx.trial.obj.mesh
+    c = transform_points(T, np.asarray(mesh.centroid)[None])[0]
+    value: dict[str, Any] = {"centroid_xy": c[:2], "tilt_deg": math.degrees(tilt_angle(T[:3, :3]))}
+    problems = []
+    if len(poly) < 3:
+        problems.append("F is empty")
+    else:
+        inside = _inside(poly, c[:2])
+        value["distance_to_boundary"] = _boundary_distance(poly, c[:2]) * (1 if inside else -1)
+        if not inside:
+            problems.append(f"centroid {-value['distance_to_boundary'] * 1000:.1f} mm outside F")
+    if value["tilt_deg"] > math.degrees(MAX_TILT):
+        problems.append(f"tilted {value['tilt_deg']:.1f} deg")
+    if region.get("edge_x") is not None and region.get("overhang") is not None:
+        v = transform_points(T, mesh.vertices)
+        e = float(np.ptp(v[:, 0]))
+        over = float(np.clip((region["edge_x"] - v[:, 0].min()) / max(e, 1e-9), 0, 1))
+        value["overhang"] = over
+        lo, hi = region["overhang"]
+        if not lo - 1e-9 <= over <= hi + 1e-9:
+            problems.append(f"overhang {over:.2f} outside [{lo}, {hi}]")
+    which = "replayed" if ctx.extra.get("replayed") else "recorded"
+    return Check("slide.in_region", FAIL if problems else PASS, value,
+                 {"max_tilt_deg": math.degrees(MAX_TILT), "overhang": region.get("overhang")},
+                 f"own point-in-polygon on the {which} final pose", "; ".join(problems))
+
+
+# -- grasp ------------------------------------------------------------------------------------
+
+
+def _grasp_inputs(ctx: _Ctx):
+    g, src = ctx.plan["grasp"], ctx.source
+    from pregrasp_cli.model import Contact
+
+    contacts = [Contact.from_dict(c, file=src, where=f"grasp.contacts[{k}]") for k, c in enumerate(g["contacts"])]
+    T_obj = _pose(g["object_pose"], "grasp.object_pose", src)
+    joints = JointState.from_dict(g["joints"], file=src, where="grasp.joints")
+    return contacts, T_obj, joints
+
+
+def check_grasp_contacts(ctx: _Ctx) -> Check:
+    """Contacts on the mesh surface (object frame, trimesh) and each contact's link at the object."""
+    contacts, T_obj, joints = _grasp_inputs(ctx)
+    if not contacts:
+        return _fail("grasp.contacts_on_surface", "no contacts recorded")
+    obj = ctx.trial.obj
+    pts = transform_points(invert(T_obj), np.array([c.position for c in contacts]))
+    _, normals, dist = project_to_surface(obj.mesh, pts)
+    n_obj = np.array([c.normal for c in contacts]) @ T_obj[:3, :3]  # recorded normals in the object frame
+    cos = np.einsum("ij,ij->i", normals, n_obj) / np.maximum(np.linalg.norm(n_obj, axis=1), 1e-12)
+    with _world(ctx) as world:
+        body = world.add_object(obj.mesh, obj.spec.mass, T_obj, name=obj.name, visual=False)
+        convex = world.objects[body].collision == "convex"
+        world.set_joints(joints, couple=False)
+        link_d = []
+        for c in contacts:
+            rows = world.closest_points(world.robot, body, 0.05, link_a=c.link) if c.link in world.link_index else []
+            link_d.append(min((r.distance for r in rows), default=float("inf")))
+    tol = SURFACE_TOLERANCE if convex else SURFACE_TOLERANCE_CONCAVE
+    bad = [f"contact {k} ({c.link}) {dist[k] * 1000:.1f} mm off the surface" for k, c in enumerate(contacts)
+           if dist[k] > tol]
+    bad += [f"contact {k}: link {c.link} is {link_d[k] * 1000:.1f} mm from the object at grasp.joints"
+            for k, c in enumerate(contacts) if link_d[k] > LINK_TOLERANCE]
+    value = {"contacts": len(contacts), "max_surface_distance": float(np.max(dist)),
+             "max_link_distance": float(max(link_d)),
+             "max_normal_angle_deg": float(np.degrees(np.arccos(np.clip(cos, -1, 1))).max())}
+    return Check("grasp.contacts_on_surface", FAIL if bad else PASS, value,
+                 {"surface": tol, "link": LINK_TOLERANCE},
+                 "geometry.project_to_surface in the object frame; World.closest_points per link", "; ".join(bad[:4]))
+
+
+def check_grasp_epsilon(ctx: _Ctx) -> Check:
+    """Recompute force closure and epsilon from the recorded contacts and metric settings."""
+    from pregrasp_cli.quality import DEFAULT_MU, evaluate_grasp
+
+    g = ctx.plan["grasp"]
+    contacts, T_obj, _ = _grasp_inputs(ctx)
+    eps = g.get("epsilon") or {}
+    mu = float((g.get("friction") or {}).get("metric_mu", DEFAULT_MU))
+    mesh = ctx.trial.obj.mesh
+    center = transform_points(T_obj, np.asarray(mesh.center_mass)[None])[0]
+    want_linf = eps.get("linf") is not None
+    q = evaluate_grasp(contacts, mu=mu, center=center, vertices=transform_points(T_obj, mesh.vertices), linf=want_linf)
+    rec_l1 = float(eps.get("l1", float("nan")))
+    problems = []
+    if bool(g.get("force_closure")) != q.force_closure:
+        problems.append(f"force closure recomputed {q.force_closure}, recorded {g.get('force_closure')}")
+    if not abs(q.epsilon_l1 - rec_l1) <= EPSILON_ABS + EPSILON_REL * abs(rec_l1):
+        problems.append(f"epsilon L1 {q.epsilon_l1:.6g} != recorded {rec_l1:.6g}")
+    value = {"epsilon_l1": q.epsilon_l1, "recorded_l1": rec_l1, "force_closure": q.force_closure, "mu": mu}
+    if want_linf:
+        value.update(epsilon_linf=q.epsilon_linf, recorded_linf=eps["linf"])
+        if not abs(q.epsilon_linf - float(eps["linf"])) <= EPSILON_ABS + EPSILON_REL * abs(float(eps["linf"])):
+            problems.append(f"epsilon Linf {q.epsilon_linf:.6g} != recorded {eps['linf']:.6g}")
+    return Check("grasp.epsilon", FAIL if problems else PASS, value, {"abs": EPSILON_ABS, "rel": EPSILON_REL},
+                 "quality.evaluate_grasp from the recorded contacts", "; ".join(problems))
+
+
+def check_grasp_lift(ctx: _Ctx) -> Check:
+    """Re-run the lift test from the recorded grasp on a fresh World."""
+    from pregrasp_cli.phases.grasp_lift import FINGER_TORQUE, MAX_DISPLACEMENT, lift_test
+
+    g = ctx.plan["grasp"]
+    if ctx.store is None:
+        return _skip("grasp.lift", "no template database to read the grasp type from")
+    try:
+        grasp = ctx.store.get("grasp_type", g["grasp_type"])
+    except PregraspError as exc:
+        return _skip("grasp.lift", f"grasp type not available: {exc}")
+    _, T_obj, joints = _grasp_inputs(ctx)
+    recorded = g.get("lift_test") or {}
+    torque = float(recorded.get("finger_torque", FINGER_TORQUE))
+    from pregrasp_cli.geometry import matrix_to_pose
+    from pregrasp_cli.sim import silence_stdout
+
+    with _world(ctx) as world, silence_stdout():
+        r = lift_test(world, ctx.trial.obj, matrix_to_pose(T_obj), grasp, joints, finger_torque=torque,
+                      seed=int(ctx.plan.get("seed", 0)))
+    value = {"passed": r.passed, "object_displacement": r.object_displacement, "object_rise": r.object_rise,
+             "hand_rise": r.hand_rise, "recorded_passed": recorded.get("passed"),
+             "recorded_displacement": recorded.get("object_displacement")}
+    return Check("grasp.lift", PASS if r.passed else FAIL, value, {"max_displacement": MAX_DISPLACEMENT},
+                 "grasp_lift.lift_test on a fresh World", "" if r.passed else r.reason)
+
+

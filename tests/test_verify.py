@@ -1,0 +1,261 @@
+"""``pregrasp verify``: real plans pass, corrupted plans are caught check by check, the CLI contract.
+
+Plans are built from the real phases and World queries: a slide section from ``phases.slide.slide``
+(press configuration on a box, dynamic push), a trajectory from ``phases.trajectory.plan_segment`` /
+``plan_lift``, and a grasp whose fingers were closed by the grasp sampler's World calls with contacts
+from closest points, rated by ``quality.evaluate_grasp`` and lift-tested by ``grasp_lift.lift_test``.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import numpy as np
+import pytest
+import trimesh
+
+from pregrasp_cli import assets, constants
+from pregrasp_cli.cli import main
+from pregrasp_cli.geometry import make_transform, matrix_to_pose
+from pregrasp_cli.model import FinalRegion, Manipulation, ManipulationConstraints
+from pregrasp_cli.phases.context import envelope_sections, make_trial, open_world
+from pregrasp_cli.planio import new_plan, write_plan
+from pregrasp_cli.verify import verify_path, verify_plan
+
+BOX = (0.12, 0.08, 0.05)
+
+
+def status(report: dict) -> dict[str, str]:
+    return {c["name"]: c["status"] for c in report["checks"]}
+
+
+def check(report: dict, name: str) -> dict:
+    return next(c for c in report["checks"] if c["name"] == name)
+
+
+@pytest.fixture(scope="module")
+def env(tmp_path_factory):
+    """A box mesh on disk, its trial, and a plan envelope for it at a pose on the table."""
+    folder = tmp_path_factory.mktemp("verify")
+    mesh_path = folder / "box.obj"
+    trimesh.creation.box(BOX).export(mesh_path)
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    pose = matrix_to_pose(make_transform([0.6, -0.35, scene.table.height + BOX[2] / 2]))
+    trial = make_trial(assets.load_object(mesh_path, mass=0.5), scene, scene_path=constants.DEFAULT_SCENE, pose=pose)
+    return {"folder": folder, "trial": trial, "pose": pose}
+
+
+def envelope(trial, phase: str) -> dict:
+    s = envelope_sections(trial)
+    plan = new_plan(phase, seed=0, inputs=s["inputs"], robot=s["robot"], environment=s["environment"], obj=s["object"])
+    plan["scene"] = s["scene"]
+    return plan
+
+
+@pytest.fixture(scope="module")
+def slide_plan(env):
+    """A real slide (phases.slide.slide: verified arm path + dynamic push) of the box into F."""
+    from pregrasp_cli.phases import slide as S
+
+    trial = env["trial"]
+    T0 = make_transform(env["pose"].position)
+    manip = Manipulation("m", "light_box", "slide", ManipulationConstraints(),
+                         FinalRegion(((0.3, -0.45), (0.55, -0.45), (0.55, 0.15), (0.3, 0.15)), "robot", None),
+                         ("tripod",), "test")
+    with open_world(trial) as w, open_world(trial) as pw:
+        body = w.add_object(trial.obj.mesh, trial.obj.mass, T0)
+        joints = S.press_configuration(w, body, T0, trial.obj.mesh)
+        assert joints is not None
+        section = S.slide(w, pw, manip, trial.obj.mesh, trial.obj.mass, env["pose"], joints, seed=0)
+    assert section.pop("success"), section["reason"]
+    plan = envelope(trial, "slide")
+    plan["slide"] = section
+    plan["result"] = {"success": True, "reason": section.pop("reason")}
+    return plan
+
+
+@pytest.fixture(scope="module")
+def grasp_plan(env):
+    """A grasp found by World calls (the hand lowered onto the box until fingers touch, contacts from
+    closest points) + a trajectory home -> above the box -> grasp -> lift by the trajectory planner."""
+    from pregrasp_cli.model import JointState
+    from pregrasp_cli.phases import slide as S
+    from pregrasp_cli.phases.grasp_lift import lift_test
+    from pregrasp_cli.phases.trajectory import home_configuration, plan_lift, plan_segment
+    from pregrasp_cli.quality import DEFAULT_MU, evaluate_grasp
+    from pregrasp_cli.store import TemplateStore
+
+    trial, pose = env["trial"], env["pose"]
+    T0 = make_transform(pose.position)
+    with TemplateStore.open(env["folder"] / "db.sqlite", seed=True) as store:
+        grasp = store.get("grasp_type", "power_sphere")
+    with open_world(trial) as w:
+        body = w.add_object(trial.obj.mesh, trial.obj.mass, pose, visual=False)
+        joints = S.press_configuration(w, body, T0, trial.obj.mesh)
+        assert joints is not None
+        w.set_joints(joints, couple=False)
+        contacts = []
+        for link in w.link_contacts(S.finger_links(w), body):
+            rows = w.closest_points(w.robot, body, constants.CONTACT_DISTANCE, link_a=link)
+            contacts.append(min(rows, key=lambda c: c.distance))
+        assert len(contacts) >= 2
+        center = trial.obj.mesh.center_mass + np.asarray(pose.position)
+        q = evaluate_grasp(contacts, mu=DEFAULT_MU, center=center, vertices=trial.obj.mesh.vertices + pose.position)
+        palm = w.link_pose(w.hand.palm_link)
+        palm[2, 3] += 0.12
+        ik = w.arm_ik(w.hand.palm_link, palm, seed=w.get_joints(w.arm_joint_names), max_tries=10, rng=0)
+        assert ik.success, ik.reason
+        above = JointState.from_map(dict(joints.as_map(), **ik.joints.as_map()))
+        home = home_configuration(w)
+        w.set_joints(home)
+        segs = [plan_segment(w, home, above, seed=0, name="home->pre-grasp", object_body=body, max_time=2.0),
+                plan_segment(w, above, joints, seed=0, name="pre-grasp->grasp", object_body=body, max_time=2.0),
+                plan_lift(w, joints, seed=0, object_body=body)]
+        assert all(s.success for s in segs), [s.reason for s in segs]
+        lift = lift_test(w, trial.obj, pose, grasp, joints)
+    plan = envelope(trial, "grasp")
+    plan["grasp"] = {"grasp_type": grasp.name, "object_pose": pose.to_dict(), "hand_pose": matrix_to_pose(palm).to_dict(),
+                     "joints": joints.to_dict(), "contacts": [c.to_dict() for c in contacts],
+                     "force_closure": q.force_closure, "friction": {"metric_mu": DEFAULT_MU},
+                     "epsilon": {"l1": q.epsilon_l1, "linf": None}, "lift_test": lift.to_dict()}
+    plan["trajectory"] = {"segments": [s.to_dict() for s in segs]}
+    plan["result"] = {"success": lift.passed, "reason": lift.reason}
+    return plan
+
+
+def test_real_slide_plan_replays_and_lies_in_f(slide_plan):
+    r = verify_plan(copy.deepcopy(slide_plan), "slide.json")
+    st = status(r)
+    assert st["envelope"] == "pass" and st["slide.replay"] == "pass" and st["slide.in_region"] == "pass", r
+    rep = check(r, "slide.replay")["value"]
+    assert rep["final_position_error"] < 1e-3 and rep["waypoints"] == len(slide_plan["slide"]["waypoints"]) >= 2
+    assert st["trajectory.limits"] == st["grasp.lift"] == "skipped"  # no such sections: skipped, not pass
+
+
+def test_teleported_object_pose_is_caught(slide_plan):
+    bad = copy.deepcopy(slide_plan)
+    bad["slide"]["object_pose_final"]["position"][0] += 0.05  # the recorded final pose teleported 5 cm
+    c = check(verify_plan(bad, "bad.json"), "slide.replay")
+    assert c["status"] == "fail" and c["value"]["final_position_error"] > 0.04
+    mid = copy.deepcopy(slide_plan)
+    k = len(mid["slide"]["waypoints"]) // 2
+    mid["slide"]["waypoints"][k]["object_pose"]["position"][1] += 0.03  # one waypoint teleported 3 cm
+    c = check(verify_plan(mid, "mid.json"), "slide.replay")
+    assert c["status"] == "fail" and c["value"]["path_position_error"] > 0.02 and f"waypoint {k}" in c["detail"]
+
+
+def test_slide_outside_f_is_caught(slide_plan):
+    bad = copy.deepcopy(slide_plan)
+    bad["slide"]["final_region"]["polygon"] = [[0.0, 0.5], [0.1, 0.5], [0.1, 0.6], [0.0, 0.6]]
+    c = check(verify_plan(bad, "bad.json"), "slide.in_region")
+    assert c["status"] == "fail" and c["value"]["distance_to_boundary"] < -0.5
+
+
+def test_real_grasp_and_trajectory_checks(grasp_plan, env):
+    from pregrasp_cli.store import TemplateStore
+
+    with TemplateStore.open(env["folder"] / "db.sqlite") as store:
+        r = verify_plan(copy.deepcopy(grasp_plan), "grasp.json", store=store)
+    st = status(r)
+    for name in ("envelope", "sections", "trajectory.limits", "trajectory.collision", "grasp.contacts_on_surface",
+                 "grasp.epsilon"):
+        assert st[name] == "pass", check(r, name)
+    assert check(r, "grasp.contacts_on_surface")["value"]["max_surface_distance"] < 1e-3
+    assert check(r, "trajectory.collision")["value"]["configurations"] > sum(
+        len(s["waypoints"]) for s in grasp_plan["trajectory"]["segments"])  # finer than the waypoints
+    lift = check(r, "grasp.lift")
+    assert lift["value"]["passed"] == grasp_plan["grasp"]["lift_test"]["passed"]  # the replay agrees
+    assert lift["status"] == ("pass" if lift["value"]["passed"] else "fail")
+    assert lift["value"]["object_displacement"] == pytest.approx(
+        grasp_plan["grasp"]["lift_test"]["object_displacement"], abs=2e-3)
+    assert st["slide.replay"] == "skipped"
+
+
+def test_joint_outside_limit_is_caught(grasp_plan):
+    bad = copy.deepcopy(grasp_plan)
+    wp = bad["trajectory"]["segments"][0]["waypoints"][1]
+    j = wp["names"].index("lbr_iiwa_joint_4")
+    wp["positions"][j] = 2.2  # the iiwa's joint 4 stops at +-2.094 rad
+    c = check(verify_plan(bad, "bad.json"), "trajectory.limits")
+    assert c["status"] == "fail" and c["value"]["max_violation"] > 0.1 and "lbr_iiwa_joint_4" in c["detail"]
+
+
+def test_waypoint_in_the_table_is_caught(grasp_plan):
+    bad = copy.deepcopy(grasp_plan)
+    seg = bad["trajectory"]["segments"][0]
+    wp = seg["waypoints"][-1]
+    wp["positions"][wp["names"].index("lbr_iiwa_joint_2")] += 0.6  # arm swung down through the table
+    c = check(verify_plan(bad, "bad.json"), "trajectory.collision")
+    assert c["status"] == "fail" and c["value"]["colliding"] > 0 and "home->pre-grasp" in c["detail"]
+
+
+def test_contact_off_the_surface_is_caught(grasp_plan):
+    bad = copy.deepcopy(grasp_plan)
+    c0 = bad["grasp"]["contacts"][0]
+    c0["position"] = list(np.add(c0["position"], 0.01 * np.asarray(c0["normal"])))  # 1 cm out into the air
+    r = verify_plan(bad, "bad.json")
+    c = check(r, "grasp.contacts_on_surface")
+    assert c["status"] == "fail" and c["value"]["max_surface_distance"] > 0.009 and "contact 0" in c["detail"]
+
+
+def test_tampered_epsilon_and_mesh_are_caught(grasp_plan, tmp_path):
+    bad = copy.deepcopy(grasp_plan)
+    bad["grasp"]["epsilon"]["l1"] += 0.05
+    bad["grasp"]["force_closure"] = not bad["grasp"]["force_closure"]  # a press from above is no closure
+    c = check(verify_plan(bad, "bad.json"), "grasp.epsilon")
+    assert c["status"] == "fail" and "force closure" in c["detail"] and "epsilon L1" in c["detail"]
+    mesh = tmp_path / "box.obj"
+    trimesh.creation.box((0.1, 0.1, 0.1)).export(mesh)
+    moved = copy.deepcopy(grasp_plan)
+    moved["object"]["mesh"] = str(mesh)  # another mesh under the recorded sha256
+    c = check(verify_plan(moved, "moved.json"), "envelope")
+    assert c["status"] == "fail" and "sha256" in c["detail"]
+
+
+def test_unreadable_envelope_is_a_failed_report():
+    r = verify_plan({"schema": "pregrasp.plan", "schema_version": 99}, "new.json")
+    assert not r["passed"] and status(r)["envelope"] == "fail" and "newer" in check(r, "envelope")["detail"]
+    assert all(s == "skipped" for n, s in status(r).items() if n != "envelope")
+
+
+def test_cli_exit_codes_and_folder(grasp_plan, tmp_path, tmp_env, capsys):
+    good = copy.deepcopy(grasp_plan)
+    del good["grasp"]  # trajectory only: every check that runs passes
+    write_plan(good, tmp_path / "good.json")
+    with pytest.raises(SystemExit) as exc:
+        main(["verify", str(tmp_path / "good.json")])
+    out = json.loads(capsys.readouterr().out)
+    assert exc.value.code == 0 and out["passed"] and out["counts"]["fail"] == 0 and out["counts"]["skipped"] > 0
+    with pytest.raises(SystemExit) as exc:
+        main(["verify", "--strict", str(tmp_path / "good.json")])
+    assert exc.value.code == 1 and not json.loads(capsys.readouterr().out)["passed"]
+    bad = copy.deepcopy(good)
+    bad["trajectory"]["segments"][0]["waypoints"][1]["positions"][3] = 2.2
+    write_plan(bad, tmp_path / "bad.json")
+    with pytest.raises(SystemExit) as exc:
+        main(["verify", str(tmp_path)])
+    captured = capsys.readouterr()
+    folder = json.loads(captured.out)
+    assert exc.value.code == 1 and folder["counts"] == {"plans": 2, "passed": 1, "failed": 1}
+    assert "bad.json" in captured.err and "trajectory.limits" in captured.err
+    assert verify_path(tmp_path / "good.json")["passed"]
+
+
+@pytest.mark.slow
+def test_cli_pipeline_slide_plan_of_the_food_box(tmp_env, tmp_path, capsys):
+    """classify -> adapt -> slide on the bundled food box, then verify the written slide plan."""
+    paths = {k: tmp_path / f"{k}.json" for k in ("classify", "adapt", "slide")}
+    for argv in (["classify", str(constants.BUNDLED_OBJECTS / "food_box.obj"), "-o", str(paths["classify"])],
+                 ["adapt", str(paths["classify"]), "--pose-index", "0", "-o", str(paths["adapt"])],
+                 ["slide", str(paths["adapt"]), "-o", str(paths["slide"])]):
+        with pytest.raises(SystemExit) as exc:
+            main(argv)
+        assert exc.value.code in (0, 3), capsys.readouterr().err
+    capsys.readouterr()
+    with pytest.raises(SystemExit):
+        main(["verify", str(paths["slide"])])
+    r = json.loads(capsys.readouterr().out)
+    assert status(r)["envelope"] == "pass"
+    if json.loads(paths["slide"].read_text())["slide"]["waypoints"]:
+        assert status(r)["slide.replay"] == "pass", check(r, "slide.replay")
