@@ -1,91 +1,588 @@
-"""The whole pipeline for a batch of objects (method.md A4): one plan per object and pose.
+"""The whole pipeline for one trial with the fallbacks of method.md A4, and batches of trials.
 
-:func:`run_plans` calls the phases in order for every trial and yields each finished plan (phase
-``plan``) with the path stem it should be written under; the caller writes the files, so this
-module does no file IO. :func:`summarise` aggregates finished plans per category the way Table 2 of
-the method lays them out (successes and mean times of the successful trials).
+Control flow of :func:`plan_trial` (one object at one pose; phase ``plan``):
 
-Phases run so far: classify. The adapt, slide and grasp phases join here as they land.
+1. classify; adapt (starting poses, fingers, Qp; 2c inside adapt).
+2. **Attempt 0 is the shell pipeline**: ``slide_plan`` then ``grasp_plan`` exactly as
+   ``pregrasp classify | adapt - | slide - | grasp -`` run them, so that a plan that needs no fallback
+   has the same sections as the pipeline. An object already inside F is grasped without sliding
+   (the slide phase reports ``already_in_region``); the plan says ``grasped_without_slide``.
+3. A grasp that succeeded gets its arm trajectory (home -> start of the slide, end of the slide ->
+   grasp, grasp -> lift; :mod:`trajectory`). A trajectory that fails counts as a failed attempt.
+4. Fallbacks, in this order, each recorded in ``plan.fallbacks`` and ``plan.attempts``:
+   ``another_target`` (same preshape and manipulation, a slide towards another target in F: a new
+   seed for the slide's target sampling; only after a slide that reached F, since a slide that found
+   no path in ``max_targets`` targets would most likely fail again), ``another_manipulation`` (the next
+   slide manipulation of M_t = O.M ∩ S.M), ``next_preshape`` (the best candidate of the next-ranked
+   adapted preshape), then a reported failure. ``PlanConfig`` bounds each level and the whole trial
+   (``budget``: no new attempt starts after it).
+
+The failure of a slide does not move the object for the next attempt (every attempt starts from
+the initial pose in fresh physics): a known simplification of A4 step 3 ("execute the best
+manipulation by Qm and restart").
+
+Seeds: attempt 0 uses the plan's seed (as the pipeline does). Every other random choice of a trial
+(fallback slide targets, the direct baseline's grasp-type order, the single-class preshape order)
+takes :func:`trial_seed` = sha256 of (run seed, object name, pose index, purpose), so a trial's output
+depends on nothing but its own inputs, whichever worker runs it and in whatever order.
+
+Batches: :func:`run_plans` runs :class:`PlanJob` s through :func:`plan_batch.run_batch`;
+:func:`summarise` and :func:`experiment_table` (from :mod:`plan_tables`) build the tables.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+import dataclasses
+import hashlib
+import json
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
-from pregrasp_cli.assets import LoadedObject
-from pregrasp_cli.model import Scene
-from pregrasp_cli.phases.classify import classify_plan
-from pregrasp_cli.phases.context import make_trial
-from pregrasp_cli.planio import advance
+import numpy as np
 
-PHASES_RUN = ("classify",)
+from pregrasp_cli import assets
+from pregrasp_cli.errors import InputError
+from pregrasp_cli.model import Category, JointState, Pose, Scene
+from pregrasp_cli.phases.adapt import AdaptConfig, adapt_plan
+from pregrasp_cli.phases.classify import classify, classify_plan
+from pregrasp_cli.phases.context import envelope_sections, make_trial, open_world, trial_from_plan
+from pregrasp_cli.phases.grasp import DIRECT_TIME_CAP, direct_plan, grasp_phase, grasp_plan
+from pregrasp_cli.phases.plan_batch import default_workers, run_batch
+from pregrasp_cli.phases.plan_tables import experiment_table, summarise, table_csv
+from pregrasp_cli.phases.poses import select_pose
+from pregrasp_cli.phases.slide import choose_manipulation, slide, slide_plan
+from pregrasp_cli.phases.trajectory import home_configuration, plan_lift, plan_segment
+from pregrasp_cli.planio import advance, new_plan
+from pregrasp_cli.sim import silence_stdout
+
+SINGLE_CLASS = "single_class"
+#: The forced misclassification of A10 / Table 5: O0 <-> O1 and O2 <-> O3.
+SWAP = {"flat": "light_box", "light_box": "flat", "heavy_box": "cylinder", "cylinder": "heavy_box"}
+MODES = ("pregrasp", "direct", "direct_context")
+
+
+@dataclass(frozen=True)
+class PlanConfig:
+    """Bounds of the control flow (module docstring). Times in seconds; None = no bound."""
+
+    adapt: AdaptConfig = field(default_factory=AdaptConfig)
+    max_targets: int = 2  # slides per (preshape, manipulation): the first + "another target in F"
+    max_manipulations: int = 2
+    max_preshapes: int = 3
+    budget: float | None = None  # no new attempt after this many seconds of the trial
+    grasp_max_level: int | None = None  # None: the grasp phase's default
+    segment_time: float = 5.0  # safety cap per RRT-Connect segment (iterations bound it first)
+    preshape_order: str = "rank"  # "rank" (Qp, attempt 0 = the pipeline) or "random" (single-class)
+    single_class: bool = False
+    direct_time_cap: float = DIRECT_TIME_CAP  # per grasp type, the direct baseline
+
+    def __post_init__(self) -> None:
+        for name in ("max_targets", "max_manipulations", "max_preshapes"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and v >= 1):
+                raise InputError(f"must be an integer >= 1, got {v!r}", field=f"--{name.replace('_', '-')}")
+        if self.budget is not None and not self.budget > 0:
+            raise InputError(f"must be > 0, got {self.budget}", field="--budget")
+        if self.preshape_order not in ("rank", "random"):
+            raise InputError(f"must be rank or random, got {self.preshape_order!r}", field="preshape_order")
+
+    def to_dict(self) -> dict[str, Any]:
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "adapt"}
+        d["adapt"] = {"top_k": self.adapt.top_k, "rounds_2c": self.adapt.rounds_2c}
+        return d
+
+
+def trial_seed(seed: int, name: str, pose_index: int | None, *purpose) -> int:
+    """A 31-bit seed from sha256 of (seed, object name, pose index, purpose...) (never ``hash()``)."""
+    text = repr((int(seed), str(name), pose_index, *map(str, purpose)))
+    return int.from_bytes(hashlib.sha256(text.encode()).digest()[:4], "big") & 0x7FFFFFFF
+
+
+# ---------------------------------------------------------------------------------------------
+# single-class ablation (Table 4): every preshape of every category in one class
+# ---------------------------------------------------------------------------------------------
+
+
+class SingleClassStore:
+    """A read-only view of a TemplateStore with one more category, :data:`SINGLE_CLASS`, holding
+    every preshape and manipulation of every category (the other categories are unchanged)."""
+
+    def __init__(self, store):
+        self._store = store
+        cats = store.categories()
+        pre = list(dict.fromkeys(n for c in cats for n in c.preshapes))
+        man = list(dict.fromkeys(n for c in cats for n in c.manipulations))
+        self._category = Category(name=SINGLE_CLASS, description="every example in one class (Table 4 ablation)",
+                                  preshapes=tuple(pre), manipulations=tuple(man))
+
+    def __getattr__(self, name):
+        return getattr(self._store, name)
+
+    def category(self, name: str) -> Category:
+        return self._category if name == SINGLE_CLASS else self._store.category(name)
+
+    def categories(self):
+        return [*self._store.categories(), self._category]
+
+    def preshapes(self, category: str):
+        return [self._store.get("preshape", n) for n in self.category(category).preshapes]
+
+    def manipulations(self, category: str):
+        return [self._store.get("manipulation", n) for n in self.category(category).manipulations]
+
+
+# ---------------------------------------------------------------------------------------------
+# one trial
+# ---------------------------------------------------------------------------------------------
+
+
+def plan_trajectory(world, trial, slide_section: dict, grasp_section: dict, *, seed: int,
+                    segment_time: float = 5.0) -> tuple[dict[str, Any], bool, str]:
+    """The ``trajectory`` section: home -> slide start, slide end -> grasp, grasp -> lift.
+
+    Without a slide (object already in F, or the direct baseline): home -> grasp, grasp -> lift.
+    ``world`` is a kinematic World of the trial; it is reset here. Returns (section, success, reason).
+    """
+    obj = trial.obj
+    world.reset_simulation()
+    pose0 = Pose.from_dict(slide_section["object_pose_initial"]) if slide_section else trial.pose_initial
+    body = world.add_object(obj.mesh, obj.mass, pose0, name=obj.name, friction=obj.spec.friction, visual=False)
+    home = home_configuration(world)
+    grasp_q = JointState.from_dict(grasp_section["joints"], where="grasp.joints")
+    wps = (slide_section or {}).get("waypoints") or []
+    segments = []
+    with silence_stdout():
+        world.set_joints(home)
+        if wps:
+            first = JointState.from_dict(wps[0]["joints"], where="slide.waypoints[0].joints")
+            last = JointState.from_dict(wps[-1]["joints"], where="slide.waypoints[-1].joints")
+            segments.append(plan_segment(world, home, first, seed=seed, name="home->slide", object_body=body,
+                                         max_time=segment_time))
+            segments.append(_slide_segment(world, wps))
+            world.set_object_pose(body, Pose.from_dict(slide_section["object_pose_final"]))
+            world.set_joints(last)
+            segments.append(plan_segment(world, last, grasp_q, seed=seed, name="slide->grasp", object_body=body,
+                                         max_time=segment_time))
+        else:
+            segments.append(plan_segment(world, home, grasp_q, seed=seed, name="home->grasp", object_body=body,
+                                         max_time=segment_time))
+        world.set_object_pose(body, Pose.from_dict(grasp_section["object_pose"]))
+        world.set_joints(grasp_q)
+        segments.append(plan_lift(world, grasp_q, seed=seed, object_body=body))
+    out = [s if isinstance(s, dict) else s.to_dict() for s in segments]
+    section = {"segments": out, "home": home.to_dict(), "resolution": 0.05}
+    bad = next((s for s in out if not s["success"]), None)
+    if bad is None:
+        return section, True, ""
+    return section, False, f"trajectory {bad['name']}: {bad['reason']}"
+
+
+def _slide_segment(world, wps: list[dict]) -> dict[str, Any]:
+    """The slide itself as a segment (its verified waypoints), so that ``segments`` run home to lift."""
+    states = [JointState.from_dict(w["joints"]) for w in wps]
+    q = np.array([[s.as_map()[n] for n in world.arm_joint_names] for s in states])
+    step = float(np.max(np.abs(np.diff(q, axis=0)))) if len(q) > 1 else 0.0
+    return {"name": "slide", "success": True, "reason": "", "waypoints": [s.to_dict() for s in states],
+            "planner": {"algorithm": "slide (verified Cartesian path, slide phase)", "max_joint_step": step,
+                        "success": True, "reason": ""}}
+
+
+def _usable(adapt: dict) -> list[dict]:
+    return [c for c in adapt.get("candidates", []) if c.get("reachable", True) and c.get("joints")]
+
+
+def _slide_attempt(adapted: dict, k: int, manip, seed: int, world, physics, trial) -> dict:
+    """A slide plan like ``slide_plan``'s, for usable candidate ``k``, manipulation ``manip`` and ``seed``."""
+    cand = _usable(adapted["adapt"])[k]
+    out = advance(adapted, "slide")
+    t0 = time.perf_counter()
+    joints = JointState.from_dict(cand["joints"], where=f"adapt.candidates[{k}].joints")
+    section = slide(world, physics, manip, trial.obj.mesh, trial.obj.mass, trial.pose_initial, joints, seed=seed,
+                    friction=trial.obj.spec.friction)
+    section["candidate"] = k
+    out["timings"]["slide"] = time.perf_counter() - t0
+    success, reason = section.pop("success"), section.pop("reason")
+    section["reason"] = reason
+    out["slide"] = section
+    out["object"]["pose_current"] = section["object_pose_final"]
+    out["result"] = {"success": bool(success), "reason": reason}
+    return out
+
+
+def _combos(adapted: dict, store, category: str, config: PlanConfig, rng_seed: int) -> list[tuple[int, Any]]:
+    """(usable candidate index, manipulation) in fallback order: preshapes outer, manipulations inner."""
+    usable = _usable(adapted["adapt"])
+    best: dict[str, int] = {}
+    for k, c in enumerate(usable):
+        best.setdefault(c["preshape"], k)
+    order = list(best.values())
+    if config.preshape_order == "random":
+        order = [order[i] for i in np.random.default_rng(rng_seed).permutation(len(order))]
+    else:
+        order = order[: config.max_preshapes]
+    manips = [m for m in store.manipulations(category) if m.action == "slide"]
+    first = choose_manipulation(store, category)
+    out = []
+    for k in order:
+        allowed = set(store.get("preshape", usable[k]["preshape"]).manipulations)
+        mt = [m for m in manips if m.name in allowed] or [first]
+        mt.sort(key=lambda m: m.name != first.name)  # the pipeline's manipulation first
+        out += [(k, m) for m in mt[: config.max_manipulations]]
+    return out
+
+
+def plan_trial(trial, classifier, store, config: PlanConfig | None = None, *, force_category: str | None = None,
+               report: Callable[[dict], None] | None = None, source: str = "plan") -> dict[str, Any]:
+    """Plan one trial (an object with ``pose_index`` set) through every phase; the ``plan`` plan."""
+    config = config or PlanConfig()
+    report = report or (lambda p: None)
+    t_start = time.perf_counter()
+    plan0 = classify_plan(trial, classifier, force_category=force_category)
+    if config.single_class:
+        store = SingleClassStore(store)
+        plan0["classify"].update(category=SINGLE_CLASS, forced=True, single_class=True)
+        plan0["result"]["reason"] = f"single-class ablation (classifier: {plan0['classify']['predicted']})"
+    category = plan0["classify"]["category"]
+    report(advance(plan0, "plan"))
+    world, physics = open_world(trial), open_world(trial)
+    try:
+        adapted = adapt_plan(plan0, source, store, world=world, pose_index=trial.pose_index, config=config.adapt)
+        report(advance(adapted, "plan"))
+        trial = trial_from_plan(adapted, source)
+        if not _usable(adapted["adapt"]):
+            return _finish(adapted, [], [], None, config, t_start, reason=f"adapt: {adapted['result']['reason']}")
+        return _attempts(adapted, trial, store, category, config, world, physics, t_start, report, source)
+    finally:
+        world.close()
+        physics.close()
+
+
+def _attempts(adapted, trial, store, category, config, world, physics, t_start, report, source):
+    attempts: list[dict] = []
+    fallbacks: list[dict] = []
+    plans: list[dict] = []  # the furthest plan of every attempt
+    done: set[tuple[int, str, int]] = set()
+    slide_ok: set[tuple[int, str]] = set()
+    grasp_memo: dict[tuple, dict] = {}
+    name, idx = trial.obj.name, trial.pose_index
+    queue: list[tuple[str, int, Any, int]] = []
+    if config.preshape_order == "rank":
+        queue.append(("initial", -1, None, 0))
+    for k, m in _combos(adapted, store, category, config, trial_seed(trial.seed, name, idx, "preshape-order")):
+        for t in range(config.max_targets):
+            queue.append(("", k, m, t))
+    previous = None
+    for kind, k, manip, t in queue:
+        if attempts and attempts[-1]["success"]:
+            break
+        if kind != "initial":
+            if (k, manip.name, t) in done or (t > 0 and (k, manip.name) not in slide_ok):
+                continue
+        if config.budget is not None and time.perf_counter() - t_start > config.budget and attempts:
+            fallbacks.append({"kind": "budget", "attempt": len(attempts),
+                              "because": f"planning budget of {config.budget:g} s used up"})
+            break
+        if kind != "initial":
+            kind = ("another_target" if previous is not None and previous[:2] == (k, manip.name) else
+                    "another_manipulation" if previous is not None and previous[0] == k else "next_preshape")
+            if not attempts:
+                kind = "initial"
+        t0 = time.perf_counter()
+        if kind == "initial" and k < 0:
+            s_plan = slide_plan(adapted, world, physics, store, source=source)
+            k, manip = s_plan["slide"]["candidate"], choose_manipulation(store, category)
+            done.update((j, manip.name, 0) for j in range(k + 1))
+            seed = trial.seed
+        else:
+            seed = trial.seed if t == 0 else trial_seed(trial.seed, name, idx, "target", k, manip.name, t)
+            s_plan = _slide_attempt(adapted, k, manip, seed, world, physics, trial)
+            done.add((k, manip.name, t))
+        if attempts:
+            fallbacks.append({"kind": kind, "attempt": len(attempts), "because": attempts[-1]["reason"]})
+        rec = {"index": len(attempts), "kind": kind, "candidate": k, "preshape": _usable(adapted["adapt"])[k]["preshape"],
+               "manipulation": manip.name, "target": t, "seed": seed, "grasp": None, "trajectory": None,
+               "timings": {"slide": s_plan["timings"]["slide"]}}
+        s = s_plan["slide"]
+        rec["slide"] = {"success": s_plan["result"]["success"], "reason": s["reason"],
+                        "already_in_region": bool(s.get("already_in_region")), "in_final_region": s["in_final_region"]}
+        best_plan = s_plan
+        if s_plan["result"]["success"]:
+            if not s.get("already_in_region"):
+                slide_ok.add((k, manip.name))
+            key = (rec["preshape"], tuple(np.round(np.asarray(Pose.from_dict(s["object_pose_final"]).position), 4)),
+                   bool(s.get("already_in_region")))
+            if key in grasp_memo and s.get("already_in_region"):
+                g_plan = _reuse_grasp(s_plan, grasp_memo[key])
+                rec["grasp_reused_from"] = grasp_memo[key]["attempt"]
+            else:
+                options = {} if config.grasp_max_level is None else {"max_level": config.grasp_max_level}
+                g_plan = grasp_plan(s_plan, source, world, store, trial, **options)
+                grasp_memo[key] = {"attempt": rec["index"], "grasp": g_plan["grasp"], "seconds": g_plan["timings"]["grasp"]}
+            g = g_plan["grasp"]
+            rec["timings"]["grasp"] = g_plan["timings"]["grasp"] if "grasp_reused_from" not in rec else 0.0
+            rec["grasp"] = {"success": g_plan["result"]["success"], "reason": g["reason"], "grasp_type": g.get("grasp_type")}
+            best_plan = g_plan
+            if g_plan["result"]["success"]:
+                t1 = time.perf_counter()
+                section, ok, why = plan_trajectory(world, trial, s, g, seed=seed, segment_time=config.segment_time)
+                rec["timings"]["trajectory"] = time.perf_counter() - t1
+                rec["trajectory"] = {"success": ok, "reason": why}
+                best_plan = advance(g_plan, "grasp")
+                best_plan["trajectory"] = section
+                if not ok:
+                    best_plan["result"] = {"success": False, "reason": why}
+        rec["success"] = bool(best_plan["result"]["success"])
+        rec["reason"] = best_plan["result"]["reason"] if not rec["success"] else ""
+        if not rec["success"]:
+            stage = "trajectory" if rec["trajectory"] else "grasp" if rec["grasp"] else "slide"
+            rec["reason"] = f"{stage}: {best_plan['result']['reason']}"
+        rec["sections_sha256"] = {"slide": section_digest(s), "grasp": section_digest(best_plan.get("grasp"))}
+        rec["timings"]["total"] = time.perf_counter() - t0
+        attempts.append(rec)
+        plans.append(best_plan)
+        previous = (k, manip.name)
+        report(_finish(adapted, attempts, fallbacks, plans, config, t_start, partial=True))
+    return _finish(adapted, attempts, fallbacks, plans, config, t_start)
+
+
+VOLATILE = ("seconds", "time", "timings")
+
+
+def section_digest(section: Any) -> str | None:
+    """sha256 of a section's canonical JSON without wall-clock fields (keys in :data:`VOLATILE`)."""
+    if section is None:
+        return None
+
+    def strip(x):
+        if isinstance(x, dict):
+            return {k: strip(v) for k, v in x.items() if k not in VOLATILE}
+        if isinstance(x, list):
+            return [strip(v) for v in x]
+        return x
+
+    return hashlib.sha256(json.dumps(strip(section), sort_keys=True).encode()).hexdigest()
+
+
+def _reuse_grasp(s_plan: dict, memo: dict) -> dict:
+    out = advance(s_plan, "grasp")
+    out["grasp"] = json_copy(memo["grasp"])
+    out["timings"]["grasp"] = 0.0
+    out["result"] = {"success": bool(memo["grasp"]["success"]), "reason": memo["grasp"]["reason"]}
+    return out
+
+
+def json_copy(data):
+    return json.loads(json.dumps(data))
+
+
+def _stage(plan: dict) -> int:
+    return 3 if "trajectory" in plan else 2 if "grasp" in plan else 1
+
+
+def _finish(adapted, attempts, fallbacks, plans, config, t_start, *, reason: str | None = None,
+            partial: bool = False) -> dict[str, Any]:
+    """The ``plan`` plan: the chosen attempt's sections, every attempt and fallback, summed timings."""
+    chosen = None
+    if plans:
+        ok = [i for i, a in enumerate(attempts) if a["success"]]
+        chosen = ok[0] if ok else max(range(len(plans)), key=lambda i: (_stage(plans[i]), -i))
+    out = advance(plans[chosen] if chosen is not None else adapted, "plan")
+    timings = {k: adapted["timings"][k] for k in ("classify", "adapt") if k in adapted["timings"]}
+    for phase in ("slide", "grasp", "trajectory"):
+        vals = [a["timings"][phase] for a in attempts if phase in a["timings"]]
+        if vals:
+            timings[phase] = float(sum(vals))
+    out["timings"] = timings
+    success = chosen is not None and attempts[chosen]["success"]
+    slide_sec = out.get("slide") or {}
+    info = {"mode": "pregrasp", "attempts": attempts, "fallbacks": fallbacks, "chosen_attempt": chosen,
+            "grasped_without_slide": bool(success and slide_sec.get("already_in_region")),
+            "config": config.to_dict(), "complete": not partial, "timed_out": False,
+            "phases_run": [p for p in ("classify", "adapt", "slide", "grasp", "trajectory") if p in out]}
+    out["plan"] = info
+    if success:
+        a = attempts[chosen]
+        why = f"grasp {a['grasp']['grasp_type']} (force closure, lift passed)"
+        why += "; object already in F, grasped without sliding" if info["grasped_without_slide"] else \
+            f"; slid into F by {a['manipulation']}"
+        if fallbacks:
+            why += f"; after {len(fallbacks)} fallback(s): {', '.join(f['kind'] for f in fallbacks)}"
+        out["result"] = {"success": True, "reason": why}
+    else:
+        if reason is None:
+            last = attempts[-1]["reason"] if attempts else "no attempt"
+            reason = f"no stable grasp found in {len(attempts)} attempt(s) ({len(fallbacks)} fallback(s)); last: {last}"
+        out["result"] = {"success": False, "reason": reason}
+    return out
+
+
+def direct_trial(trial, store, config: PlanConfig | None = None, *, classifier=None, context_category: str | None = None,
+                 report: Callable[[dict], None] | None = None, source: str = "plan") -> dict[str, Any]:
+    """The direct-grasp baseline at the trial's pose: no slide; home -> grasp and lift trajectories.
+
+    Without ``context_category``: the context-free baseline (A9, Table 2; ``grasp.direct_plan``,
+    grasp types in an order seeded by :func:`trial_seed`, ``config.direct_time_cap`` s per type).
+    With it (and ``classifier``): the class-context baseline of Part C 14, the category's G_F.
+    """
+    config = config or PlanConfig()
+    report = report or (lambda p: None)
+    world = open_world(trial)
+    try:
+        with silence_stdout():
+            trial = select_pose(trial, world, pose_index=trial.pose_index)
+        seed = trial_seed(trial.seed, trial.obj.name, trial.pose_index, "direct")
+        if context_category is not None:
+            base = classify_plan(trial, classifier, force_category=context_category)
+        else:
+            s = envelope_sections(trial)
+            base = new_plan("plan", seed=trial.seed, inputs=s["inputs"], robot=s["robot"],
+                            environment=s["environment"], obj=s["object"])
+            base["scene"] = s["scene"]
+        base = advance(base, "plan")
+        base.update({k: v for k, v in envelope_sections(trial).items() if k == "object"})
+        report(base)
+        options = {} if config.grasp_max_level is None else {"max_level": config.grasp_max_level}
+        t0 = time.perf_counter()
+        if context_category is None:
+            out = direct_plan(base, world, store, trial, trial.pose_initial, seed=seed,
+                              time_cap=config.direct_time_cap, **options)
+        else:
+            section = grasp_phase(world, store, trial, trial.pose_initial, category=context_category, seed=seed,
+                                  **options)
+            section["mode"] = "direct_context"
+            out = advance(base, "grasp")
+            out["grasp"] = section
+            out["timings"]["grasp"] = time.perf_counter() - t0
+            out["result"] = {"success": bool(section["success"]), "reason": section["reason"]}
+        out = advance(out, "plan")
+        if out["result"]["success"]:
+            t1 = time.perf_counter()
+            section, ok, why = plan_trajectory(world, trial, {}, out["grasp"], seed=seed,
+                                               segment_time=config.segment_time)
+            out["timings"]["trajectory"] = time.perf_counter() - t1
+            out["trajectory"] = section
+            if not ok:
+                out["result"] = {"success": False, "reason": why}
+    finally:
+        world.close()
+    out["plan"] = {"mode": "direct" if context_category is None else "direct_context", "seed": seed,
+                   "attempts": [], "fallbacks": [], "complete": True, "timed_out": False, "config": config.to_dict(),
+                   "phases_run": [p for p in ("classify", "grasp", "trajectory") if p in out]}
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# batches
+# ---------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
 class PlanJob:
-    """One trial of a batch: the object, its pose index (None: no pose yet) and the file stem."""
+    """One trial of a batch (plain data, sent to worker processes)."""
 
-    obj: LoadedObject
-    pose_index: int | None
+    mesh: str
+    name: str
+    pose_index: int
     stem: str
+    mass: float | None = None
+    force_category: str | None = None
 
 
-def jobs_for(objects: Sequence[LoadedObject], poses: int | None) -> list[PlanJob]:
-    """The batch's trials in a fixed order: objects by name, then pose index."""
+@dataclass(frozen=True)
+class PlanSettings:
+    """What every trial of a batch shares (plain data, sent to worker processes)."""
+
+    scene_path: str
+    db_path: str | None = None
+    hand: str | None = None
+    seed: int = 0
+    mode: str = "pregrasp"
+    config: PlanConfig = field(default_factory=PlanConfig)
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise InputError(f"must be one of {', '.join(MODES)}, got {self.mode!r}", field="mode")
+
+
+def jobs_for(objects: Sequence[assets.LoadedObject], poses: int, *, scene: Scene | None = None, mass: float | None = None,
+             misclassify: bool = False) -> list[PlanJob]:
+    """The batch's trials in a fixed order: objects by name, then pose index 0..poses-1.
+
+    ``misclassify`` forces :data:`SWAP` of each object's ground-truth label (objects without a
+    label keep their predicted category).
+    """
+    if scene is not None and not 1 <= poses <= scene.placement.count:
+        raise InputError(f"must be in [1, {scene.placement.count}] (the scene's placement.count)", field="--poses")
     jobs = []
     for obj in sorted(objects, key=lambda o: o.name):
-        if poses is None:
-            jobs.append(PlanJob(obj, None, obj.name))
-        else:
-            jobs.extend(PlanJob(obj, k, f"{obj.name}-{k:02d}") for k in range(poses))
+        force = SWAP.get(obj.spec.category) if misclassify else None
+        jobs.extend(PlanJob(str(obj.spec.mesh), obj.name, k, f"{obj.name}-{k:02d}", mass, force) for k in range(poses))
     return jobs
 
 
-def run_plans(
-    jobs: Sequence[PlanJob],
-    scene: Scene,
-    *,
-    classifier,
-    scene_path: str | None = None,
-    hand: str | None = None,
-    seed: int = 0,
-    force_category: str | None = None,
-    on_done: Callable[[PlanJob, dict[str, Any]], None] | None = None,
-) -> Iterator[tuple[PlanJob, dict[str, Any]]]:
-    """Run every job through the phases that exist; yield (job, plan) in job order."""
-    for job in jobs:
-        trial = make_trial(job.obj, scene, scene_path=scene_path, hand=hand, seed=seed, pose_index=job.pose_index)
-        plan = advance(classify_plan(trial, classifier, force_category=force_category), "plan")
-        plan["phases_run"] = list(PHASES_RUN)
+def init_worker(settings: PlanSettings) -> dict[str, Any]:
+    """Worker state: the scene, an open template store and the classifier."""
+    from pregrasp_cli.classifier import load_classifier
+    from pregrasp_cli.store import TemplateStore
+
+    store = TemplateStore.open(settings.db_path)
+    return {"run_fn": run_job, "settings": settings, "scene": assets.load_scene(settings.scene_path),
+            "store": store, "classifier": load_classifier(store, settings.seed), "objects": {}}
+
+
+def _trial(state, job: PlanJob):
+    s: PlanSettings = state["settings"]
+    obj = state["objects"].get(job.mesh)
+    if obj is None:
+        obj = state["objects"][job.mesh] = assets.load_object(job.mesh, mass=job.mass)
+    return make_trial(obj, state["scene"], scene_path=s.scene_path, hand=s.hand, seed=s.seed, pose_index=job.pose_index)
+
+
+def run_job(state, job: PlanJob, report) -> dict[str, Any]:
+    """One job in a worker (:func:`plan_batch.run_batch`'s ``run_fn``)."""
+    s: PlanSettings = state["settings"]
+    trial = _trial(state, job)
+    if s.mode == "pregrasp":
+        return plan_trial(trial, state["classifier"], state["store"], s.config, force_category=job.force_category,
+                          report=report, source=job.stem)
+    context = None
+    if s.mode == "direct_context":
+        context = job.force_category or classify(trial, state["classifier"]).category
+    return direct_trial(trial, state["store"], s.config, classifier=state["classifier"], context_category=context,
+                        report=report, source=job.stem)
+
+
+def fail_job(state, job: PlanJob, partial: dict | None, reason: str) -> dict[str, Any]:
+    """The failure record of a trial that timed out or raised: its partial plan, or a classify plan."""
+    s: PlanSettings = state["settings"]
+    if partial is None:
+        plan = advance(classify_plan(_trial(state, job), state["classifier"], force_category=job.force_category),
+                       "plan")
+    else:
+        plan = advance(partial, "plan")
+    info = plan.setdefault("plan", {"mode": s.mode, "attempts": [], "fallbacks": []})
+    info.update(complete=True, timed_out=reason.startswith("trial timeout"), mode=s.mode)
+    plan["result"] = {"success": False, "reason": reason}
+    return plan
+
+
+def run_plans(jobs: Sequence[PlanJob], settings: PlanSettings, *, workers: int = 0, timeout: float | None = None,
+              on_done: Callable[[PlanJob, dict], None] | None = None) -> list[tuple[PlanJob, dict]]:
+    """Run ``jobs``; returns (job, plan) in job order; ``on_done`` is called as each trial finishes."""
+    results: dict[PlanJob, dict] = {}
+
+    def on_result(job, plan):
+        results[job] = plan
         if on_done is not None:
             on_done(job, plan)
-        yield job, plan
+
+    run_batch(list(jobs), init_fn=init_worker, init_args=(settings,), fail_fn=fail_job, on_result=on_result,
+              workers=workers, timeout=timeout)
+    return [(j, results[j]) for j in jobs if j in results]
 
 
-def summarise(plans: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    """Successes and mean phase times (over successful trials) per category and in total."""
-    rows: dict[str, dict[str, Any]] = {}
-
-    def row(name: str) -> dict[str, Any]:
-        return rows.setdefault(name, {"trials": 0, "successes": 0, "times": {}, "objects": set()})
-
-    for plan in plans:
-        category = plan.get("classify", {}).get("category", "unknown")
-        for r in (row(category), row("total")):
-            r["trials"] += 1
-            r["objects"].add(plan["object"]["name"])
-            if plan["result"]["success"]:
-                r["successes"] += 1
-                for key, value in plan.get("timings", {}).items():
-                    r["times"].setdefault(key, []).append(value)
-    out = {}
-    for name, r in rows.items():
-        out[name] = {
-            "trials": r["trials"],
-            "successes": r["successes"],
-            "objects": sorted(r["objects"]),
-            "mean_time": {k: sum(v) / len(v) for k, v in sorted(r["times"].items())},
-        }
-    return {"phases_run": list(PHASES_RUN), "categories": out}
+__all__ = ["MODES", "PlanConfig", "PlanJob", "PlanSettings", "SINGLE_CLASS", "SWAP", "SingleClassStore",
+           "default_workers", "direct_trial", "experiment_table", "jobs_for", "plan_trajectory", "plan_trial",
+           "run_plans", "section_digest", "summarise", "table_csv", "trial_seed"]
