@@ -1,68 +1,110 @@
 """Benchmark + acceptance count of the slide phase: 8 bundled test objects x 18 seeded poses.
 
-Adapted contact configurations come from :func:`pregrasp_cli.phases.slide.press_configuration`
-(a top press), not from the adapt phase. Prints per-object and per-category success counts
-(object in F, upright, finger contact >= 95% of the path) and the median slide time per trial.
-Run: ``python benchmarks/bench_slide.py [--poses N] [OBJECT ...]`` (minutes for the full set).
+Each trial runs the pipeline as ``plan`` does: classify (the classifier's category, not the
+sidecar's) -> adapt (:func:`pregrasp_cli.phases.adapt.adapt_plan`, ``--pose-index K``) -> slide
+(:func:`pregrasp_cli.phases.slide.slide_plan`). A trial succeeds when the object ends in F,
+upright, with finger contact over at least 95% of the path. Prints one line per trial on stderr,
+then per-object and per-category counts and the median slide time per trial (the ``slide``
+timing of the plan, i.e. without classify and adapt) on stdout.
+
+Run: ``python benchmarks/bench_slide.py [--poses N] [--workers W] [--db FILE] [OBJECT ...]``.
+Without ``--db`` a private template database is built in a temporary folder, so a lock held on
+the user's database by another process cannot stall the run.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
+import tempfile
 import time
-
-from pregrasp_cli import assets, constants, hands
-from pregrasp_cli.geometry import pose_to_matrix
-from pregrasp_cli.phases import slide as S
-from pregrasp_cli.phases.poses import reachable_test
-from pregrasp_cli.sim import World
-from pregrasp_cli.store import TemplateStore
+from concurrent.futures import ProcessPoolExecutor
 
 OBJECTS = ["cd", "ruler", "baseball_bat", "stapler", "dictionary", "food_box", "cookie_tin", "water_jug"]
+
+
+def run_object(name: str, poses: list[int], db: str | None) -> list[dict]:
+    """Classify ``name`` once, then adapt + slide at each pose index; one result dict per pose."""
+    from pregrasp_cli import assets, constants
+    from pregrasp_cli.classifier import load_classifier
+    from pregrasp_cli.errors import PregraspError
+    from pregrasp_cli.phases.adapt import adapt_plan
+    from pregrasp_cli.phases.classify import classify_plan
+    from pregrasp_cli.phases.context import make_trial, open_world
+    from pregrasp_cli.phases.slide import slide_plan
+    from pregrasp_cli.store import TemplateStore
+
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    obj = assets.load_object(constants.BUNDLED_OBJECTS / f"{name}.obj")
+    out = []
+    with TemplateStore.open(db) as store:
+        model = load_classifier(store, 0)
+        trial = make_trial(obj, scene, scene_path=constants.DEFAULT_SCENE, seed=0)
+        plan = classify_plan(trial, model)
+        category = plan["classify"]["category"]
+        with open_world(trial) as world, open_world(trial) as physics:
+            for k in poses:
+                row = {"object": name, "category": category, "pose": k, "success": False, "slide_time": None}
+                t0 = time.perf_counter()
+                try:
+                    adapted = adapt_plan(plan, name, store, world=world, pose_index=k)
+                    row["adapt_time"] = time.perf_counter() - t0
+                    slid = slide_plan(adapted, world, physics, store, source=name)
+                except PregraspError as exc:
+                    row["reason"] = f"{type(exc).__name__}: {exc}"
+                    out.append(row)
+                    continue
+                s = slid["slide"]
+                row.update(success=bool(slid["result"]["success"]), reason=slid["result"]["reason"],
+                           slide_time=slid["timings"]["slide"], contact=s["contact_fraction"],
+                           targets=len(s["trials"]), already=s.get("already_in_region", False))
+                out.append(row)
+                print(f"{name} pose {k}: {row['success']} slide {row['slide_time']:.2f}s "
+                      f"adapt {row['adapt_time']:.2f}s {row['reason'][:110]}", file=sys.stderr, flush=True)
+    return out
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("objects", nargs="*", default=OBJECTS)
     ap.add_argument("--poses", type=int, default=18)
+    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--db", default=None, help="template database (default: a private temporary one)")
     args = ap.parse_args(argv)
-    scene = assets.load_scene(constants.DEFAULT_SCENE)
-    hand = hands.load_hand(scene.robot.hand)
-    urdf = hands.robot_urdf(hand, scene.robot.arm)
+    tmp = None
+    if args.db is None:
+        tmp = tempfile.TemporaryDirectory(prefix="bench_slide_")
+        os.environ.setdefault("XDG_CACHE_HOME", os.path.join(tmp.name, "cache"))
+        args.db = os.path.join(tmp.name, "templates.sqlite")
+        from pregrasp_cli.store import TemplateStore
+
+        TemplateStore.open(args.db, seed=True).close()  # seed it once, before any worker opens it
+    jobs = [(name, list(range(args.poses))) for name in args.objects]
+    t0 = time.perf_counter()
+    if args.workers > 1:
+        with ProcessPoolExecutor(args.workers) as pool:
+            results = list(pool.map(run_object, [j[0] for j in jobs], [j[1] for j in jobs], [args.db] * len(jobs)))
+    else:
+        results = [run_object(name, poses, args.db) for name, poses in jobs]
     counts: dict[str, list[int]] = {}
     times: list[float] = []
-    with TemplateStore.open(None) as store, World(scene, hand, robot_urdf=urdf) as w, \
-            World(scene, hand, robot_urdf=urdf) as pw:
-        for name in args.objects:
-            obj = assets.load_object(constants.BUNDLED_OBJECTS / f"{name}.obj")
-            cat = obj.spec.category
-            manip = S.choose_manipulation(store, cat)
-            w.reset_simulation()
-            poses = assets.sample_placements(obj, scene, reachable_test(w, obj))[: args.poses]
-            ok = 0
-            for i, pose in enumerate(poses):
-                w.reset_simulation()
-                T0 = pose_to_matrix(pose)
-                body = w.add_object(obj.mesh, obj.mass, T0, visual=False)
-                joints = S.press_configuration(w, body, T0, obj.mesh)
-                if joints is None:
-                    print(f"{name} pose {i}: no press configuration", file=sys.stderr)
-                    continue
-                t0 = time.perf_counter()
-                sec = S.slide(w, pw, manip, obj.mesh, obj.mass, pose, joints, seed=i)
-                times.append(time.perf_counter() - t0)
-                ok += bool(sec["success"])
-                print(f"{name} pose {i}: {sec['success']} {times[-1]:.2f}s {sec['reason'][:100]}", file=sys.stderr)
-            counts.setdefault(cat, [0, 0])
-            counts[cat][0] += ok
-            counts[cat][1] += len(poses)
-            print(f"{name} ({cat}): {ok}/{len(poses)}")
+    for rows in results:
+        name, cat = rows[0]["object"], rows[0]["category"]
+        ok = sum(r["success"] for r in rows)
+        print(f"{name} ({cat}): {ok}/{len(rows)}")
+        counts.setdefault(cat, [0, 0])
+        counts[cat][0] += ok
+        counts[cat][1] += len(rows)
+        times += [r["slide_time"] for r in rows if r["slide_time"] is not None and not r.get("already")]
     for cat, (ok, n) in sorted(counts.items()):
         print(f"category {cat}: {ok}/{n}")
     if times:
-        print(f"median slide time per trial: {statistics.median(times):.3f} s over {len(times)} trials")
+        print(f"median slide time per trial: {statistics.median(times):.3f} s over {len(times)} slides "
+              f"(mean {statistics.mean(times):.3f} s; wall {time.perf_counter() - t0:.0f} s, {args.workers} worker(s))")
+    if tmp is not None:
+        tmp.cleanup()
     return 0
 
 

@@ -177,11 +177,13 @@ def build() -> list[tuple[str, object]]:
     ]
     flat_manip = Manipulation(
         "flat_slide_to_edge", "flat", "slide", slide,
-        FinalRegion(rect(0.08, 0.24, -0.60, 0.20), "robot", (0.3, 0.45)),
+        FinalRegion(rect(0.08, 0.24, -0.75, 0.55), "robot", (0.3, 0.45)),
         ("edge_pinch", "prismatic_2_finger_pinch", "lateral_pinch"), SOURCE,
         "Slide the flat object to the table's near edge until 30-45% of its extent across the edge sticks out: "
         "enough to pinch the overhang, little enough that its centre of mass stays over the table. The "
-        "polygon straddles the near edge; the slide phase clips it to the table.")
+        "polygon straddles the near edge along both sides of the robot (the arm cannot press on the table "
+        "within about 0.4 m of its base, so objects on its left go to the left part); the slide phase clips it "
+        "to the table and the arm's reach.")
     add(("category", Category("flat", "O0 flat shapes (cards, keys, CDs, rulers): too thin to grasp on the table; "
                               "slid to the table edge first. " + FRAME_NOTE,
                               tuple(p.name for p in flat_pre), (flat_manip.name,))))

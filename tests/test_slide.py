@@ -98,7 +98,8 @@ def test_slide_reaches_region_and_replays(scene):
     hand_joints = dict(zip(wps[0]["joints"]["names"][7:], wps[0]["joints"]["positions"][7:]))
     _, pw = _worlds(scene)
     with pw:
-        sim = sp.push(pw, mesh, mass, T0, palm, [wp["t"] for wp in wps], hand_joints, sec["press_direction"])
+        sim = sp.push(pw, mesh, mass, T0, palm, [wp["t"] for wp in wps], hand_joints, sec["press_direction"],
+                      gap=sec["press_gap"])
     assert np.linalg.norm(sim["T_final"][:3, 3] - final[:3, 3]) < 0.01, (sim["T_final"][:3, 3], final[:3, 3])
     assert rotation_angle(sim["T_final"][:3, :3], final[:3, :3]) < np.radians(5)
     again, *_ = _run(scene)
@@ -110,3 +111,78 @@ def test_low_hand_friction_does_not_reach_region(scene):
     sec, *_ = _run(low)
     assert not sec["success"] and not sec["in_final_region"]
     assert "no trial reached F" in sec["reason"] or "outside F" in sec["reason"]
+
+
+def test_press_direction_top_or_side():
+    assert np.allclose(sp.press_direction([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]), [0, 0, -1])
+    side = sp.press_direction([[0.0, 1.0, 0.0], [0.1, 0.9, 0.1]])
+    assert side[2] == 0.0 and side[1] < -0.9 and np.isclose(np.linalg.norm(side), 1.0)
+
+
+def test_arc_motion_keeps_clear_of_the_base():
+    c = ManipulationConstraints()
+    pivot = np.array([0.45, 0.3, 0.73])
+    shift = np.array([-0.25, -0.75, 0.0])  # to (0.2, -0.45): a straight line passes 0.2 m from the base axis
+    steps = sp.motions(pivot, shift, 0.1, c, base_xy=(0.0, 0.0), follow=1.0)
+    pts = np.array([(M @ np.r_[pivot, 1.0])[:2] for M in steps])
+    r = np.linalg.norm(pts, axis=1)
+    assert np.allclose(pts[-1], pivot[:2] + shift[:2]) and r.min() >= min(np.hypot(0.45, 0.3), np.hypot(0.2, -0.45)) - 1e-9
+    assert np.max(np.linalg.norm(np.diff(np.vstack([pivot[:2], pts]), axis=0), axis=1)) <= c.step_length + 1e-9
+    yaws = [np.arctan2(M[1, 0], M[0, 0]) for M in steps]
+    assert np.max(np.abs(np.diff([0.0, *yaws]))) <= c.step_angle + 1e-9  # the hand turns with the arc
+
+
+def _slide_object(scene, mesh, mass, xy, m, seed=0):
+    T0 = make_transform([xy[0], xy[1], 0.72 - mesh.bounds[0][2]])
+    w, pw = _worlds(scene)
+    with w, pw:
+        b = w.add_object(mesh, mass, T0)
+        joints = S.press_configuration(w, b, T0, mesh)
+        assert joints is not None
+        return S.slide(w, pw, m, mesh, mass, matrix_to_pose(T0), joints, seed=seed), T0
+
+
+def test_thin_flat_object_reaches_the_edge_band_without_sinking_or_tipping(scene):
+    card = trimesh.creation.cylinder(radius=0.06, height=0.0012, sections=48)  # a CD-like 1.2 mm disc
+    m = Manipulation("edge", "flat", "slide", ManipulationConstraints(),
+                     FinalRegion(((0.08, -0.70), (0.24, -0.70), (0.24, -0.40), (0.08, -0.40)), "robot", (0.3, 0.45)),
+                     ("edge_pinch",), "test")
+    sec, T0 = _slide_object(scene, card, 0.016, (0.5, -0.45), m)
+    assert sec["success"], sec["reason"]
+    from pregrasp_cli.model import Pose
+
+    final = pose_to_matrix(Pose.from_dict(sec["object_pose_final"]))
+    check = sr.pose_checks(sec["final_region"], final, card)
+    assert check["in_region"] and 0.3 <= check["overhang"] <= 0.45 and check["upright"]
+    assert abs(final[2, 3] - T0[2, 3]) < 0.002  # not pressed into the table
+    assert all(wp["object_pose"]["position"][2] > T0[2, 3] - 0.002 for wp in sec["waypoints"])
+
+
+def test_cylinder_is_dragged_upright_into_region(scene):
+    can = trimesh.creation.cylinder(radius=0.05, height=0.08, sections=32)  # squat: a top drag cannot tip it
+    sec, _ = _slide_object(scene, can, 0.4, (0.62, -0.5), manip([(0.3, -0.45), (0.5, -0.45), (0.5, 0.1), (0.3, 0.1)]))
+    assert sec["success"], sec["reason"]
+    assert sec["contact_fraction"] >= 0.95 and sec["max_joint_step"] <= 0.1
+    assert all(np.isfinite(wp["t"]) for wp in sec["waypoints"])
+
+
+@pytest.mark.slow
+def test_real_adapt_output_slides(scene, tmp_env):
+    from pregrasp_cli.classifier import load_classifier
+    from pregrasp_cli.phases.adapt import adapt_plan
+    from pregrasp_cli.phases.classify import classify_plan
+    from pregrasp_cli.phases.context import make_trial, open_world
+    from pregrasp_cli.store import TemplateStore
+
+    obj = assets.load_object(constants.BUNDLED_OBJECTS / "stapler.obj")
+    with TemplateStore.open(None) as store:
+        trial = make_trial(obj, scene, scene_path=constants.DEFAULT_SCENE, seed=0)
+        plan = classify_plan(trial, load_classifier(store, 0))
+        with open_world(trial) as w, open_world(trial) as pw:
+            adapted = adapt_plan(plan, "stapler", store, world=w, pose_index=2)
+            out = S.slide_plan(adapted, w, pw, store)
+    s = out["slide"]
+    assert out["result"]["success"], out["result"]["reason"]
+    assert s["in_final_region"] and s["contact_fraction"] >= 0.95 and s["max_joint_step"] <= 0.1
+    assert s["final_region"]["frame_id"] == "world" and len(s["final_region"]["polygon"]) >= 3
+    assert out["object"]["pose_current"] == s["object_pose_final"]

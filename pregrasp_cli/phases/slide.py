@@ -1,13 +1,18 @@
 """Phase 3, ``slide`` (method.md A4 step 3, A8): push the object into the final region F.
 
-:func:`slide` runs the manipulation trials for one adapted contact configuration: seeded random
-targets inside F (:mod:`slide_region`) with varied hand yaw, a verified arm path to each
-(:func:`slide_physics.plan_path`), and a dynamic push along the verified paths
-(:func:`slide_physics.push`) until one ends in F, upright (10 deg), with finger contact over at
-least ``min_contact_fraction`` of the waypoints. When no trial succeeds, the best simulated trial
-by Qm is the one performed and reported; its final object pose is where ``plan`` restarts. An
-object already in F needs no slide. The phase does no file IO: it gets a kinematic World, a
-physics World and the template store.
+:func:`slide` runs the manipulation trials for one adapted contact configuration: up to
+``max_targets`` seeded random targets inside F (:mod:`slide_region`) with varied hand yaw, tried
+nearest first (a side push tries the targets along its push direction first); for each, a
+verified arm path (:func:`slide_physics.motions` interpolates the hand round the robot base in
+polar coordinates, :func:`slide_physics.plan_path` checks IK, continuity and contact per step),
+then a dynamic push along it (:func:`slide_physics.push`) with up to :data:`MAX_CORRECTIONS`
+closed-loop corrections, each verified like the path, when the pushed object misses F. A trial
+succeeds when the object ends in F, upright (10 deg), with finger contact over at least
+``min_contact_fraction`` of the waypoints. For templates with an overhang bound (flat objects
+at the table edge) each target gets the band for the object's extent across the edge at its
+final yaw. When no trial succeeds, the best simulated trial by Qm is the one performed and
+reported; its final object pose is where ``plan`` restarts. An object already in F needs no
+slide. The phase does no file IO: it gets a kinematic World, a physics World and the template store.
 """
 
 from __future__ import annotations
@@ -17,16 +22,24 @@ from typing import Any
 
 import numpy as np
 
-from pregrasp_cli.errors import InputError
+from pregrasp_cli.errors import InputError, PregraspError
 from pregrasp_cli.geometry import make_transform, pose_to_matrix, transform_points
 from pregrasp_cli.model import JointState, Pose
 from pregrasp_cli.phases import slide_physics as sp
 from pregrasp_cli.phases import slide_region as sr
 
 YAW_RANGE = 0.25  # rad of hand-yaw variation per target
-YAW_RANGE_EDGE = 0.05  # rad for regions with an overhang bound (F depends on the extent across the edge)
+YAW_RANGE_EDGE = 1.6  # rad for regions with an overhang bound: the hand turns towards the near edge to reach it
+# (F then depends on the extent across the edge at the target yaw, so each target gets its own band)
 MAX_SIMULATIONS = 3
+MAX_CORRECTIONS = 2  # closed-loop corrections per push when the object misses F
+CORRECT_MARGIN = 0.001  # m inside F that needs no correction
+CORRECT_CONTACT = 0.006  # m: finger-object distance accepted when verifying a correction kinematically
+MAX_CANDIDATES = 4  # distinct adapted configurations tried by slide_plan (adapt's top_k)
+PUSH_COS = 0.7  # a side push tries targets within about 45 deg of its push direction first
+PULL_COS = -0.2  # ... and none more than about 100 deg away from it
 CURL = 0.5  # rad knuckle flexion of the test press configuration
+LF_CURL = 1.3  # rad: the little finger of the test press configuration is curled in (as in the flat templates)
 
 
 def finger_links(world) -> list[str]:
@@ -37,9 +50,15 @@ def finger_links(world) -> list[str]:
     return list(dict.fromkeys(out))
 
 
-def choose_manipulation(store, category: str):
-    """The category's first slide manipulation (templates are sorted by name)."""
+def choose_manipulation(store, category: str, preshape: str | None = None):
+    """The category's first slide manipulation (by name) in M_t = O.M ∩ S.M of ``preshape`` if given."""
     manips = [m for m in store.manipulations(category) if m.action == "slide"]
+    if preshape is not None:
+        try:
+            allowed = set(store.get("preshape", preshape).manipulations)
+        except PregraspError:  # an unknown preshape keeps the category's list
+            allowed = {m.name for m in manips}
+        manips = [m for m in manips if m.name in allowed] or manips
     if not manips:
         raise InputError(f"no slide manipulation for category {category!r}", field="adapt.category")
     return manips[0]
@@ -89,41 +108,84 @@ def slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, jo
                        contact_fraction=0.0, max_joint_step=0.0, qm=start["qm"], already_in_region=False,
                        success=False, reason="no finger touches the object at the adapted configuration")
         return section
-    normal = np.mean([c.normal for c in touching.values()], axis=0)
-    press_dir = -normal / max(np.linalg.norm(normal), 1e-12)
+    press_dir = sp.press_direction([c.normal for c in touching.values()])
     c0 = np.asarray(start["centroid"])
     rng = np.random.default_rng(seed)
     yaw_range = YAW_RANGE_EDGE if region["overhang"] is not None else YAW_RANGE
-    poly = np.asarray(region["polygon"])
-    margin = 0.0 if len(poly) < 3 else min(0.01, 0.25 * float(np.min(poly.max(0) - poly.min(0))))
+    verts0 = transform_points(T0, mesh.vertices)
+    base_xy = np.asarray(world.scene.robot.base_pose.position[:2], float)
+    follow = 1.0 if press_dir[2] < -0.5 else 0.0  # a press from above turns with the arc; a side push keeps its line
     simulated: list[tuple[dict, dict]] = []
     best = None
-    for i in range(manip.constraints.max_targets if len(poly) >= 3 else 0):
-        target = sr.sample_inside(poly, rng, margin)
+    targets = []
+    for _ in range(manip.constraints.max_targets):
         yaw = float(rng.uniform(-yaw_range, yaw_range))
+        if region["overhang"] is None:
+            reg = region
+            poly = np.asarray(reg["polygon"])
+            target = sr.sample_inside(poly, rng, min(0.01, 0.25 * float(np.min(poly.max(0) - poly.min(0)))))
+        else:  # the band for the object's extent across the edge at the end of the arc, then the target in it
+            rough = sr.sample_inside(np.asarray(region["polygon"]), rng)
+            reg = _edge_band(manip, world.scene, verts0, c0, yaw + follow * _swept(c0[:2] - base_xy, rough - base_xy))
+            if len(reg["polygon"]) < 3:
+                continue
+            target = sr.sample_inside(np.asarray(reg["polygon"]), rng)
+            # the final yaw depends on the target itself: take the band for it, the target at its middle across the edge
+            reg = _edge_band(manip, world.scene, verts0, c0, yaw + follow * _swept(c0[:2] - base_xy, target - base_xy))
+            poly = np.asarray(reg["polygon"])
+            if len(poly) < 3:
+                continue
+            target = np.array([0.5 * (poly[:, 0].min() + poly[:, 0].max()), target[1]])
+            if not sr.inside(poly, target):
+                continue
+        targets.append((target, yaw, reg))
+    gap = float(max(0.0, min(c.distance for c in touching.values())))
+    section["press_direction"] = [float(v) for v in press_dir]
+    section["press_gap"] = gap
+    # nearest targets first (short pushes slip least); a side push moves the object along press_dir, so
+    # targets within about 45 deg of it come before all others
+    side = press_dir[2] > -0.5
+    cos = [_cos(t[0] - c0[:2], press_dir[:2]) if side else 1.0 for t in targets]
+    dist = [float(np.linalg.norm(t[0] - c0[:2])) for t in targets]
+    # a finger on a side cannot pull: a side push never tries targets behind it
+    targets = [targets[i] for i in sorted(range(len(targets)), key=lambda i: (cos[i] < PUSH_COS, dist[i]))
+               if cos[i] >= PULL_COS]
+    if not targets:
+        section.update(waypoints=[], object_pose_final=pose_initial.to_dict(), in_final_region=False,
+                       contact_fraction=0.0, max_joint_step=0.0, qm=start["qm"], already_in_region=False,
+                       success=False, reason="F lies behind the side contacts (a side push cannot pull the object)")
+        return section
+    for i, (target, yaw, reg) in enumerate(targets):
         shift = np.array([target[0] - c0[0], target[1] - c0[1], 0.0])
         world.set_joints(joints)
-        path = sp.plan_path(world, body, T0, arm, links, c0, shift, yaw, manip.constraints, rng_seed=seed + 97 * i)
-        record = {"index": i, "target": {"centroid_xy": [float(v) for v in target], "yaw": yaw},
+        steps = sp.motions(c0, shift, yaw, manip.constraints, base_xy=base_xy, follow=follow)
+        path = sp.plan_path(world, body, T0, arm, links, steps, manip.constraints, rng_seed=seed + 97 * i)
+        record = {"index": i, "target": {"centroid_xy": [float(v) for v in target], "yaw": yaw,
+                                         "object_yaw": float(np.arctan2(steps[-1][1, 0], steps[-1][0, 0]))},
                   "path_ok": path.success, "reason": path.reason, "max_joint_step": path.max_joint_step}
         section["trials"].append(record)
         if not path.success:
             continue
         times = sp.schedule(path.palm)
-        sim = sp.push(physics_world, mesh, mass, T0, path.palm, times, hand, press_dir, friction=friction)
-        check = sr.pose_checks(region, sim["T_final"], mesh)
+        extend = _corrector(world, body, mesh, path, links, hand, reg, target, manip.constraints, seed + 97 * i)
+        sim = sp.push(physics_world, mesh, mass, T0, path.palm, times, hand, press_dir, friction=friction,
+                      extend=extend, max_extensions=MAX_CORRECTIONS, gap=gap)
+        world.set_object_pose(body, T0)
+        times = sim["times"]
+        check = sr.pose_checks(reg, sim["T_final"], mesh)
         frac = float(np.mean(sim["contact"]))
         ok = check["in_region"] and check["upright"] and frac >= manip.constraints.min_contact_fraction
         record.update(simulated=True, success=bool(ok), contact_fraction=frac, qm=check["qm"],
                       in_final_region=check["in_region"], upright=check["upright"], tilt=check["tilt"],
                       overhang=check["overhang"], press_force=sim["press"], normal_force=sim["normal_force"],
-                      object_pose_final=sp.pose_dict(sim["T_final"]),
+                      object_pose_final=sp.pose_dict(sim["T_final"]), corrections=sim["extensions"],
+                      max_joint_step=path.max_joint_step,
                       reason=("reached F" if ok else _why(check, frac, manip.constraints.min_contact_fraction)))
         waypoints = [{"t": float(t), "joints": _joint_dict(a, hand), "object_pose": sp.pose_dict(o),
                       "hand_pose": sp.pose_dict(h), "hand_pose_commanded": sp.pose_dict(c), "contact": bool(k)}
                      for t, a, o, h, c, k in zip(times, path.arm, sim["object_poses"], sim["hand_poses"],
                                                  path.palm, sim["contact"])]
-        simulated.append((record, {"waypoints": waypoints, "press_direction": [float(v) for v in press_dir]}))
+        simulated.append((record, {"waypoints": waypoints, "final_region": reg}))
         if best is None or record["qm"] > best[0]["qm"] or (ok and not best[0]["success"]):
             best = simulated[-1]
         if ok or len(simulated) >= max_simulations:
@@ -144,6 +206,56 @@ def slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, jo
                    reason=rec["reason"] if rec["success"] else
                    f"no trial reached F; performed the best by Qm (trial {rec['index']}: {rec['reason']})")
     return section
+
+
+def _corrector(world, body: int, mesh, path, links, hand: dict, region: dict, target, constraints, rng_seed: int):
+    """The ``extend`` callback of :func:`slide_physics.push`: closed-loop corrections towards ``target``.
+
+    When the simulated object's centroid is not inside F by at least :data:`CORRECT_MARGIN`, a
+    straight correction from where the object is towards ``target`` is verified like the main
+    path (arm IK per step from the last joints, continuity, finger contact within
+    :data:`CORRECT_CONTACT` of the object at its simulated pose, no table collision); ``path`` is
+    extended in place and the new palm poses and times are returned, else None.
+    """
+    poly = np.asarray(region["polygon"])
+
+    def extend(T_obj: np.ndarray, t_end: float):
+        c = transform_points(T_obj, np.asarray(mesh.centroid, float)[None])[0]
+        if sr.inside(poly, c[:2]) and sr.edge_distance(poly, c[:2]) >= CORRECT_MARGIN:
+            return None
+        shift = np.array([target[0] - c[0], target[1] - c[1], 0.0])
+        if np.linalg.norm(shift) < 1e-3:
+            return None
+        world.set_joints(hand)
+        world.set_joints(path.arm[-1], couple=False)
+        steps = sp.motions(c, shift, 0.0, constraints)
+        sub = sp.plan_path(world, body, T_obj, path.arm[-1], links, steps, constraints,
+                           rng_seed=rng_seed + 7919 * len(path.palm), contact_tol=CORRECT_CONTACT)
+        if not sub.success:
+            return None
+        new = sub.palm[1:]  # the verified IK targets (the first differs from path.palm[-1] by the IK error)
+        times = sp.schedule([path.palm[-1], *new], start=t_end)[1:]
+        path.palm += new
+        path.arm += sub.arm[1:]
+        path.objects += sub.objects[1:]
+        path.max_joint_step = max(path.max_joint_step, sub.max_joint_step)
+        return new, times
+
+    return extend
+
+
+def _edge_band(manip, scene, verts0, c0, turn: float) -> dict:
+    """F of an overhang template for the object turned by ``turn`` about its centroid ``c0``."""
+    return sr.final_region(manip, scene, transform_points(sp.yaw_about(c0, turn, np.zeros(3)), verts0))
+
+
+def _swept(u0, u1) -> float:
+    """Signed angle (rad) from the 2-vector ``u0`` to ``u1``."""
+    return float((np.arctan2(u1[1], u1[0]) - np.arctan2(u0[1], u0[0]) + np.pi) % (2 * np.pi) - np.pi)
+
+
+def _cos(u, v) -> float:
+    return float(np.dot(u, v) / max(np.linalg.norm(u) * np.linalg.norm(v), 1e-12))
 
 
 def _why(check: dict, frac: float, need: float) -> str:
@@ -172,17 +284,28 @@ def slide_plan(plan: dict[str, Any], world, physics_world, store, *, source: str
         raise InputError("no reachable adapted candidate", file=source, field="adapt.candidates")
     if trial.pose_initial is None:
         raise InputError("missing", file=source, field="object.pose_initial")
-    manip = choose_manipulation(store, category)
     out = advance(plan, "slide")
     t0 = time.perf_counter()
     section = None
-    for k, cand in enumerate(cands[:2]):
+    seen: set = set()
+    best = None
+    for k, cand in enumerate(cands):
+        key = (cand.get("preshape"), tuple(np.round(cand["joints"]["positions"], 3)))
+        if key in seen:
+            continue
+        seen.add(key)
+        if len(seen) > MAX_CANDIDATES:
+            break
+        manip = choose_manipulation(store, category, cand.get("preshape"))
         joints = JointState.from_dict(cand["joints"], file=source, where=f"adapt.candidates[{k}].joints")
         section = slide(world, physics_world, manip, trial.obj.mesh, trial.obj.mass, trial.pose_initial, joints,
                         seed=trial.seed, friction=trial.obj.spec.friction)
         section["candidate"] = k
+        if best is None or section["success"] or (section["qm"] > best["qm"] and not best["success"]):
+            best = section
         if section["success"]:
             break
+    section = best
     out["timings"]["slide"] = time.perf_counter() - t0
     success, reason = section.pop("success"), section.pop("reason")
     section["reason"] = reason
@@ -195,7 +318,7 @@ def slide_plan(plan: dict[str, Any], world, physics_world, store, *, source: str
 def press_configuration(world, body: int, T_world_object: np.ndarray, mesh, *, rng_seed: int = 0) -> JointState | None:
     """A top-press contact configuration for tests and benchmarks without an adapt plan.
 
-    Fingers bent by :data:`CURL` at the knuckles (other hand joints 0), palm down, fingers pointing away from the base, palm centre
+    Fingers bent by :data:`CURL` at the knuckles, the little finger curled by :data:`LF_CURL` (other joints 0), palm down, fingers pointing away from the base, palm centre
     over the object's top centre; the hand is lowered by 2 mm steps with verified arm IK until a
     finger link touches the top. Returns arm + hand joints, or None when unreachable.
     """
@@ -211,6 +334,7 @@ def press_configuration(world, body: int, T_world_object: np.ndarray, mesh, *, r
                             [0.0, 0.0, -1.0]))
     R = R_wh @ palm_rotation_in_hand(hand.approach_axis, hand.finger_axis)
     bent = {n: (CURL if n.endswith("J3") and not n.startswith("rh_TH") else 0.0) for n in world.hand_joint_names}
+    bent.update({n: LF_CURL for n in ("rh_LFJ3", "rh_LFJ2", "rh_LFJ1") if n in bent})  # clear of the table
     world.set_joints(bent)
     from pregrasp_cli.phases.poses import arm_ready
 

@@ -15,7 +15,14 @@ teleports it). The hand presses with a controlled normal force: the constraint's
 :data:`PRESS_DEPTH` into the object along the mean contact normal and its force limit is
 ``F_n = max(MIN_PRESS, PRESS_MARGIN * mu_t m g / (mu_h - mu_t))`` (from the drag condition
 ``mu_h F_n > mu_t (F_n + m g)``; with ``mu_h <= mu_t`` no force drags the object and
-:data:`MIN_PRESS` is used, so the object stays behind). Hand gravity is compensated.
+:data:`MIN_PRESS` is used, so the object stays behind). Hand gravity is compensated. The press
+is from above (world -z) when any finger touches the top (contact normal z >= 0.5), at a depth of
+half the object's height (at most :data:`PRESS_DEPTH`, so a 1.2 mm CD is not pressed into the
+table), else a side push :data:`PRESS_DEPTH_SIDE` deep; the initial finger gap is added. The free
+hand does not collide with table, floor or pedestal (the kinematic path already keeps the robot
+clear of them; a finger scraping the table would take the press off the object), contacts and
+constraints use an error reduction of :data:`ERP`, and contact means a finger link within 2 mm
+(Part C item 3) at the waypoint's tick.
 """
 
 from __future__ import annotations
@@ -29,15 +36,23 @@ from pregrasp_cli import constants
 from pregrasp_cli.geometry import invert, matrix_to_pose, rotation_angle
 from pregrasp_cli.model import JointState, ManipulationConstraints
 
-SPEED = 0.15  # m/s of the hand along the path
-TURN_RATE = 0.8  # rad/s
-SETTLE = 0.2  # s of pressing before and after the motion
-PRESS_DEPTH = 0.02  # m: constraint target offset into the object
-MIN_PRESS = 3.0  # N
-MAX_PRESS = 40.0  # N
-PRESS_MARGIN = 2.0
+DT = 1.0 / 240.0  # s, the physics step (Part C item 7)
+SPEED = 0.3  # m/s of the hand along the path
+TURN_RATE = 1.5  # rad/s
+SETTLE = 0.1  # s of pressing before the motion
+HOLD = 0.05  # s of pressing after the motion
+REST = 0.15  # s for the released object to come to rest
+PRESS_DEPTH = 0.02  # m: constraint target offset into the object for a press from above
+MIN_PRESS_DEPTH = 0.0005  # m
+PRESS_DEPTH_SIDE = 0.004  # m: the same for a side push (the object moves along it)
+MIN_PRESS = 1.0  # N
+HAND_MASS_SCALE = 1.0  # the free hand's inertia scale (see FreeHand); 0.1 tracked closer but dragged worse (measured)
+MAX_PRESS = 60.0  # N
+PRESS_MARGIN = 3.0
+ERP = 0.8  # contact and constraint error reduction: at pybullet's default 0.2 a thin object dragged under a
+# pressing finger sinks into the table by the press depth (measured: 8 mm for a CD at 8 mm depth; 1.5 mm at 0.8)
 CONTACT_EVERY = 4  # ticks between contact samples
-IK_TRIES = 3
+IK_TRIES = 2  # the first from the previous step's joints; a random restart rarely keeps continuity
 
 
 @dataclass
@@ -63,24 +78,67 @@ def yaw_about(point, yaw: float, shift) -> np.ndarray:
     return T
 
 
-def plan_path(world, body: int, T_world_object: np.ndarray, arm_start: JointState, finger_links: list[str],
-              pivot, shift, yaw: float, constraints: ManipulationConstraints, rng_seed: int = 0) -> ArmPath:
-    """Verify the arm path carrying the hand (and, kinematically, the object) by ``yaw_about(pivot, yaw, shift)``.
+def motions(pivot, shift, yaw: float, constraints: ManipulationConstraints, *, base_xy=None,
+            follow: float = 0.0) -> list[np.ndarray]:
+    """The (4, 4) world motions of the interpolated hand poses, k = 1..n (the last is the whole motion).
 
-    The robot must be at the adapted contact configuration (arm ``arm_start``, hand as adapted).
-    The robot and object are put back afterwards.
+    Without ``base_xy`` the pivot (3,) moves on a straight line by ``shift`` (3,) while the hand
+    turns by ``yaw`` about it. With ``base_xy`` (2,) (the robot base axis) the pivot's position is
+    interpolated in polar coordinates about that axis, so the path arcs round the base (the arm
+    cannot reach low near its own base) instead of cutting across; the hand then turns by
+    ``yaw + follow * dtheta``, ``dtheta`` being the angle swept about the base. Steps are at most
+    ``step_length`` long and ``step_angle`` in yaw.
+    """
+    pivot, shift = np.asarray(pivot, float), np.asarray(shift, float)
+    if base_xy is None:
+        dist, turn = float(np.linalg.norm(shift)), yaw
+        polar = None
+    else:
+        b = np.asarray(base_xy, float)[:2]
+        u0, u1 = pivot[:2] - b, pivot[:2] + shift[:2] - b
+        r0, r1 = float(np.hypot(*u0)), float(np.hypot(*u1))
+        a0 = math.atan2(u0[1], u0[0])
+        da = (math.atan2(u1[1], u1[0]) - a0 + math.pi) % (2 * math.pi) - math.pi
+        dist = math.hypot(r1 - r0, max(r0, r1) * da)  # an upper bound of every step's length
+        turn = yaw + follow * da
+        polar = (b, r0, r1, a0, da)
+    n = max(1, math.ceil(dist / constraints.step_length - 1e-9), math.ceil(abs(turn) / constraints.step_angle - 1e-9))
+    out = []
+    for k in range(1, n + 1):
+        s = k / n
+        if polar is None:
+            d = s * shift
+        else:
+            b, r0, r1, a0, da = polar
+            r, a = r0 + s * (r1 - r0), a0 + s * da
+            d = np.array([b[0] + r * math.cos(a) - pivot[0], b[1] + r * math.sin(a) - pivot[1], s * shift[2]])
+        out.append(yaw_about(pivot, s * turn, d))
+    return out
+
+
+def plan_path(world, body: int, T_world_object: np.ndarray, arm_start: JointState, finger_links: list[str],
+              steps: list[np.ndarray], constraints: ManipulationConstraints, rng_seed: int = 0,
+              contact_tol: float = constants.CONTACT_DISTANCE) -> ArmPath:
+    """Verify the arm path carrying the hand (and, kinematically, the object) by the world motions ``steps``.
+
+    ``steps`` ((4, 4) each, from :func:`motions`) move the initial palm and object poses to the
+    k-th interpolated pose. The robot must be at the adapted contact configuration (arm
+    ``arm_start``, hand as adapted). The robot and object are put back afterwards.
     """
     palm = world.hand.palm_link
     T_palm0 = world.link_pose(palm)
-    dist = float(np.linalg.norm(np.asarray(shift, float)))
-    n = max(1, math.ceil(dist / constraints.step_length - 1e-9), math.ceil(abs(yaw) / constraints.step_angle - 1e-9))
+    n = len(steps)
     out = ArmPath(False, "", [T_palm0], [arm_start], [T_world_object.copy()])
     prev = np.array(arm_start.positions)
     saved = world.get_joints(world.arm_joint_names)
     try:
-        for k in range(1, n + 1):
-            s = k / n
-            M = yaw_about(pivot, s * yaw, s * np.asarray(shift, float))
+        if n > 4:  # cheap rejection first: the end pose must be reachable at all
+            end = world.arm_ik(palm, steps[-1] @ T_palm0, seed=arm_start, max_tries=IK_TRIES + 1, rng=rng_seed)
+            if not end.success:
+                out.reason = f"end pose: arm IK failed ({end.reason})"
+                return out
+            world.set_joints(arm_start, couple=False)
+        for k, M in enumerate(steps, start=1):
             T = M @ T_palm0
             res = world.arm_ik(palm, T, seed=out.arm[-1], max_tries=IK_TRIES, rng=rng_seed + k, apply=True)
             if not res.success:
@@ -94,7 +152,7 @@ def plan_path(world, body: int, T_world_object: np.ndarray, arm_start: JointStat
                 return out
             T_obj = M @ T_world_object
             world.set_object_pose(body, T_obj)
-            tol = constants.CONTACT_DISTANCE + res.position_error
+            tol = contact_tol + res.position_error
             if not world.link_contacts(finger_links, body, tol):
                 out.reason = f"step {k}/{n}: finger contact lost"
                 return out
@@ -121,51 +179,95 @@ def press_force(mu_hand: float, mu_table: float, mass: float, g: float = 9.81) -
     return float(np.clip(f, MIN_PRESS, MAX_PRESS))
 
 
-def schedule(palm_poses: list[np.ndarray]) -> list[float]:
-    """Arrival time (s, from the start of the motion) of each palm pose at SPEED / TURN_RATE."""
-    t = [0.0]
+def schedule(palm_poses: list[np.ndarray], start: float = 0.0) -> list[float]:
+    """Arrival time (s) of each palm pose at SPEED / TURN_RATE, the first at ``start``; whole time steps."""
+    ticks = [int(round(start / DT))]
     for a, b in zip(palm_poses, palm_poses[1:]):
         d = float(np.linalg.norm(b[:3, 3] - a[:3, 3]))
         ang = rotation_angle(a[:3, :3], b[:3, :3])
-        t.append(t[-1] + max(d / SPEED, ang / TURN_RATE, 1.0 / 240.0))
-    return t
+        ticks.append(ticks[-1] + max(1, math.ceil(max(d / SPEED, ang / TURN_RATE) / DT - 1e-6)))
+    return [n * DT for n in ticks]
 
 
-def _interp(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
+def _rotvec(R: np.ndarray) -> np.ndarray:
+    """(3,) rotation vector of the (3, 3) rotation ``R`` (angles below pi)."""
+    ang = math.acos(max(-1.0, min(1.0, (float(np.trace(R)) - 1.0) / 2.0)))
+    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    return w * (0.5 if ang < 1e-9 else ang / (2.0 * math.sin(ang)))
+
+
+def _rodrigues(v: np.ndarray) -> np.ndarray:
+    ang = float(np.linalg.norm(v))
+    if ang < 1e-12:
+        return np.eye(3)
+    k = v / ang
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + math.sin(ang) * K + (1.0 - math.cos(ang)) * (K @ K)
+
+
+def _interp(a: np.ndarray, b: np.ndarray, s: float, rel: np.ndarray | None = None) -> np.ndarray:
     """Pose between (4, 4) ``a`` and ``b``: linear position, rotation by the scaled relative rotation vector."""
-    from scipy.spatial.transform import Rotation
-
-    rel = Rotation.from_matrix(a[:3, :3].T @ b[:3, :3]).as_rotvec()
+    rel = _rotvec(a[:3, :3].T @ b[:3, :3]) if rel is None else rel
     T = np.eye(4)
-    T[:3, :3] = a[:3, :3] @ Rotation.from_rotvec(s * rel).as_matrix()
+    T[:3, :3] = a[:3, :3] @ _rodrigues(s * rel)
     T[:3, 3] = (1 - s) * a[:3, 3] + s * b[:3, 3]
     return T
 
 
+def press_direction(normals, min_up: float = 0.5) -> np.ndarray:
+    """(3,) unit press direction from contact normals (k, 3) pointing from the object to the fingers.
+
+    Any contact on top (normal z >= ``min_up``) makes it a press from above (world -z): the fingers
+    drag the object by friction. Otherwise it is a side push against the mean horizontal normal.
+    """
+    n = np.asarray(normals, float).reshape(-1, 3)
+    if len(n) == 0 or np.any(n[:, 2] >= min_up):
+        return np.array([0.0, 0.0, -1.0])
+    m = -n.mean(axis=0)
+    m[2] = 0.0
+    norm = float(np.linalg.norm(m))
+    return m / norm if norm > 1e-9 else np.array([0.0, 0.0, -1.0])
+
+
 def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[np.ndarray],
-         times: list[float], hand_joints: dict[str, float], press_dir, *, friction: float | None = None) -> dict:
+         times: list[float], hand_joints: dict[str, float], press_dir, *, friction: float | None = None,
+         extend=None, max_extensions: int = 2, gap: float = 0.0) -> dict:
     """Simulate the hand pushing the object along ``palm_poses`` (commanded at ``times``).
 
     ``world`` is reset first (fresh physics state). ``press_dir`` (3,) is the unit direction of
-    the press (into the object). Returns ``object_poses`` ((4, 4) at each waypoint), ``hand_poses``
-    (simulated palm (4, 4) at each waypoint), ``contact`` (bool per waypoint: a finger link touches),
-    ``contact_fraction_ticks``, ``normal_force`` (mean N while touching), ``press`` (N), ``T_final``.
+    the press (into the object); ``gap`` (m) is the fingers' distance to the object at the start
+    pose, added to the press depth so that they close it. ``extend``, if given, is called at the end of the motion with
+    the simulated object pose (4, 4) and the current time, while the hand still presses; it
+    returns ``(palm_poses, times)`` (absolute times, multiples of the time step) of a verified
+    correction to follow, or None (at most ``max_extensions`` times). Returns ``object_poses``
+    ((4, 4) at each waypoint), ``hand_poses`` (simulated palm (4, 4) at each waypoint), ``contact``
+    (bool per waypoint: a finger link within 2 mm), ``times`` (every waypoint's, corrections
+    included), ``contact_fraction_ticks``, ``normal_force`` (mean N while touching), ``press``
+    (N), ``extensions``, ``T_final``.
     """
-    from pregrasp_cli.sim.free_hand import FreeHand, drop_robot
+    from pregrasp_cli.sim.free_hand import FreeHand, drop_robot, stiff_contacts
 
     world.reset_simulation()
     drop_robot(world)
+    stiff_contacts(world, ERP)
     body = world.add_object(mesh, mass, T_world_object, friction=friction, visual=False)
     fr = world.scene.friction
     g = float(np.linalg.norm(world.scene.gravity))
     f_n = press_force(fr.hand_object, fr.object_table, mass, g)
-    hand = FreeHand(world, palm_poses[0], hand_joints, max_force=f_n)
+    palm, times = list(palm_poses), [float(t) for t in times]
+    hand = FreeHand(world, palm[0], hand_joints, max_force=f_n, mass_scale=HAND_MASS_SCALE)
+    for other in (world.table, world.floor, world.pedestal):
+        hand.ignore(other)
     finger_links = {n for n in hand.links if n != world.hand.palm_link and not n.startswith(("rh_forearm", "rh_wrist"))}
-    press = PRESS_DEPTH * np.asarray(press_dir, float) / max(np.linalg.norm(press_dir), 1e-12)
-    dt = 1.0 / 240.0
-    settle = int(round(SETTLE / dt))
-    for _ in range(settle):
-        hand.command(palm_poses[0], press)
+    unit = np.asarray(press_dir, float) / max(np.linalg.norm(press_dir), 1e-12)
+    if unit[2] < -0.5:  # from above: at most half the object's height, so a thin object is not pressed into the table
+        height = float(np.ptp((T_world_object[:3, :3] @ np.asarray(mesh.vertices, float).T)[2]))
+        press = (float(np.clip(0.5 * height, MIN_PRESS_DEPTH, PRESS_DEPTH)) + max(0.0, gap)) * unit
+    else:
+        press = (PRESS_DEPTH_SIDE + max(0.0, gap)) * unit
+    rels = [_rotvec(a[:3, :3].T @ b[:3, :3]) for a, b in zip(palm, palm[1:])]
+    for _ in range(int(round(SETTLE / DT))):
+        hand.command(palm[0], press)
         hand.compensate_gravity()
         world.step()
     obj_poses, hand_poses, contact = [], [], []
@@ -173,7 +275,7 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
     forces: list[float] = []
 
     def sample() -> bool:
-        c = {k: v for k, v in hand.contact_links(body).items() if k in finger_links}
+        c = {k: v for k, v in hand.contact_links(body, constants.CONTACT_DISTANCE).items() if k in finger_links}
         if c:
             forces.append(sum(c.values()))
         return bool(c)
@@ -184,41 +286,53 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
         contact.append(sample())
 
     record()
-    tick, k = 0, 1  # k: the next waypoint to reach
-    n_ticks = int(math.ceil(times[-1] / dt - 1e-9))
-    for tick in range(1, n_ticks + 1):
-        t = min(tick * dt, times[-1])
-        seg = min(int(np.searchsorted(times, t, side="left")), len(times) - 1)
-        seg = max(seg, 1)
-        span = max(times[seg] - times[seg - 1], 1e-12)
-        s = min(1.0, max(0.0, (t - times[seg - 1]) / span))
-        hand.command(_interp(palm_poses[seg - 1], palm_poses[seg], s), press)
-        hand.compensate_gravity()
-        world.step()
-        if tick % CONTACT_EVERY == 0:
-            samples += 1
-            touching += sample()
-        while k < len(palm_poses) and times[k] <= t + 1e-12:
+    tick, k, extensions = 0, 1, 0  # k: the next waypoint to reach
+    while True:
+        n_ticks = int(round(times[-1] / DT))
+        while tick < n_ticks:
+            tick += 1
+            t = tick * DT
+            seg = max(1, min(int(np.searchsorted(times, t - 1e-9, side="left")), len(times) - 1))
+            span = max(times[seg] - times[seg - 1], 1e-12)
+            s = min(1.0, max(0.0, (t - times[seg - 1]) / span))
+            hand.command(_interp(palm[seg - 1], palm[seg], s, rels[seg - 1]), press)
+            hand.compensate_gravity()
+            world.step()
+            if tick % CONTACT_EVERY == 0:
+                samples += 1
+                touching += sample()
+            while k < len(palm) and times[k] <= t + 1e-9:
+                record()
+                k += 1
+        while k < len(palm):
             record()
             k += 1
-    while k < len(palm_poses):
-        record()
-        k += 1
-    for _ in range(settle):
-        hand.command(palm_poses[-1], press)
+        if extend is None or extensions >= max_extensions:
+            break
+        more = extend(world.body_link_pose(body, -1), times[-1])
+        if not more or not more[0]:
+            break
+        extensions += 1
+        rels += [_rotvec(a[:3, :3].T @ b[:3, :3]) for a, b in zip([palm[-1], *more[0][:-1]], more[0])]
+        palm += list(more[0])
+        times += [float(t) for t in more[1]]
+    for _ in range(int(round(HOLD / DT))):
+        hand.command(palm[-1], press)
         hand.compensate_gravity()
         world.step()
     hand.release()
-    for _ in range(settle):
-        world.step()
+    world.step(int(round(REST / DT)))
     T_final = world.body_link_pose(body, -1)
     return {
         "object_poses": obj_poses,
         "hand_poses": hand_poses,
         "contact": contact,
+        "times": times,
+        "palm_poses": palm,
         "contact_fraction_ticks": touching / samples if samples else float(all(contact)),
         "normal_force": float(np.mean(forces)) if forces else 0.0,
         "press": f_n,
+        "extensions": extensions,
         "T_final": T_final,
     }
 

@@ -147,12 +147,14 @@ def sample_inside(polygon, rng: np.random.Generator, margin: float = 0.0) -> np.
     lo, hi = poly.min(axis=0), poly.max(axis=0)
     for _ in range(200):
         q = rng.uniform(lo, hi)
-        if inside(poly, q) and (margin <= 0 or _edge_distance(poly, q) >= margin):
+        if inside(poly, q) and (margin <= 0 or edge_distance(poly, q) >= margin):
             return q
     return poly.mean(axis=0)
 
 
-def _edge_distance(poly: np.ndarray, q: np.ndarray) -> float:
+def edge_distance(poly, q) -> float:
+    """Distance (m) of the (2,) point ``q`` to the nearest edge of the (k, 2) polygon."""
+    poly, q = np.asarray(poly, float).reshape(-1, 2), np.asarray(q, float)[:2]
     out = np.inf
     for i in range(len(poly)):
         a, b = poly[i - 1], poly[i]

@@ -49,11 +49,21 @@ def drop_robot(world) -> None:
     world.robot = -1
 
 
+def stiff_contacts(world, erp: float) -> None:
+    """Set the error reduction of contacts and constraints of ``world``'s client (until the next reset)."""
+    world._p.setPhysicsEngineParameter(contactERP=float(erp), erp=float(erp))
+
+
 class FreeHand:
-    """The hand as a free body in ``world``, palm at ``T_world_palm`` (4, 4), joints ``joints``."""
+    """The hand as a free body in ``world``, palm at ``T_world_palm`` (4, 4), joints ``joints``.
+
+    ``mass_scale`` scales every link's mass and inertia: the free hand stands for a hand held by a
+    position-controlled arm, and a lighter body lets the force-limited constraint follow the path
+    closely (a 1 kg hand under a 1 N limit lags by centimetres when it starts moving).
+    """
 
     def __init__(self, world, T_world_palm, joints: Mapping[str, float], *, max_force: float,
-                 urdf: str | Path | None = None):
+                 urdf: str | Path | None = None, mass_scale: float = 1.0):
         self.world = world
         p = world._p
         path = Path(urdf) if urdf is not None else hand_urdf_path(world)
@@ -70,6 +80,10 @@ class FreeHand:
         fr = world.scene.friction.hand_object
         for link in self.links.values():
             p.changeDynamics(self.body, link, lateralFriction=fr)
+            info = p.getDynamicsInfo(self.body, link)
+            if info[0] > 0 and mass_scale != 1.0:
+                p.changeDynamics(self.body, link, mass=info[0] * mass_scale,
+                                 localInertiaDiagonal=[v * mass_scale for v in info[2]])
         palm = world.hand.palm_link
         if palm not in self.links:
             raise HandError(f"palm link {palm!r} not in {path.name}", field="palm_link")
@@ -118,6 +132,15 @@ class FreeHand:
             pos = p.getBasePositionAndOrientation(self.body)[0] if link == -1 else states[link][0]
             p.applyExternalForce(self.body, link, [-m * c for c in g], list(pos), pybullet.WORLD_FRAME)
 
+    def ignore(self, body: int) -> None:
+        """No collision between any link of the hand and ``body`` (all its links; negative ids are skipped)."""
+        if body < 0:
+            return
+        p = self.world._p
+        for other in [-1, *range(p.getNumJoints(body))]:
+            for link in self.links.values():
+                p.setCollisionFilterPair(self.body, body, link, other, 0)
+
     def release(self) -> None:
         """Take the hand out of the world (constraint and body), leaving the object to settle."""
         self.world.remove_constraint(self.cid)
@@ -127,14 +150,20 @@ class FreeHand:
         """(4, 4) simulated world pose of the palm link."""
         return self.world.body_link_pose(self.body, self.palm)
 
-    def contact_links(self, body: int) -> dict[str, float]:
-        """Hand link name -> summed normal force (N) of its contact points with ``body`` (this step)."""
+    def contact_links(self, body: int, max_distance: float | None = None) -> dict[str, float]:
+        """Hand link name -> summed normal force (N) of its contact points with ``body`` (this step).
+
+        Only points with a separation of at most ``max_distance`` (m) count (default: every point of
+        the contact manifold, which keeps points up to pybullet's breaking threshold).
+        """
         names = {v: k for k, v in self.links.items()}
         out: dict[str, float] = {}
         for r in self.world._p.getContactPoints(bodyA=self.body, bodyB=body):
+            if max_distance is not None and r[8] > max_distance:
+                continue
             name = names.get(r[3], "?")
             out[name] = out.get(name, 0.0) + float(r[9])
         return out
 
 
-__all__ = ["FINGER_FORCE", "FreeHand", "drop_robot", "ghost_robot", "hand_urdf_path"]
+__all__ = ["FINGER_FORCE", "FreeHand", "drop_robot", "ghost_robot", "hand_urdf_path", "stiff_contacts"]
