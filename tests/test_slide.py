@@ -87,9 +87,11 @@ def test_slide_reaches_region_and_replays(scene):
     sec, mesh, mass, T0 = _run(scene)
     assert sec["success"], sec["reason"]
     assert sec["in_final_region"] and sec["contact_fraction"] >= 0.95 and sec["max_joint_step"] <= 0.1
-    final = pose_to_matrix(assets.Pose.from_dict(sec["object_pose_final"])) if hasattr(assets, "Pose") else None
+    from pregrasp_cli import results
     from pregrasp_cli.model import Pose
 
+    slide_record = results.parse_section({"slide": sec}, "slide")  # the conventions.md contract
+    assert len(slide_record.final_region) >= 3 and slide_record.waypoints[-1].t > 0
     final = pose_to_matrix(Pose.from_dict(sec["object_pose_final"]))
     assert np.linalg.norm(final[:2, 3] - T0[:2, 3]) > 0.05  # it moved, by contact forces only
     # replay: a fresh World following the recorded commanded hand path
@@ -152,7 +154,7 @@ def test_thin_flat_object_reaches_the_edge_band_without_sinking_or_tipping(scene
     from pregrasp_cli.model import Pose
 
     final = pose_to_matrix(Pose.from_dict(sec["object_pose_final"]))
-    check = sr.pose_checks(sec["final_region"], final, card)
+    check = sr.pose_checks({**sec["final_region_info"], "polygon": sec["final_region"]}, final, card)
     assert check["in_region"] and 0.3 <= check["overhang"] <= 0.45 and check["upright"]
     assert abs(final[2, 3] - T0[2, 3]) < 0.002  # not pressed into the table
     assert all(wp["object_pose"]["position"][2] > T0[2, 3] - 0.002 for wp in sec["waypoints"])
@@ -184,5 +186,5 @@ def test_real_adapt_output_slides(scene, tmp_env):
     s = out["slide"]
     assert out["result"]["success"], out["result"]["reason"]
     assert s["in_final_region"] and s["contact_fraction"] >= 0.95 and s["max_joint_step"] <= 0.1
-    assert s["final_region"]["frame_id"] == "world" and len(s["final_region"]["polygon"]) >= 3
+    assert s["final_region_info"]["frame_id"] == "world" and len(s["final_region"]) >= 3
     assert out["object"]["pose_current"] == s["object_pose_final"]

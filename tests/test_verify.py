@@ -96,8 +96,8 @@ def grasp_plan(env):
         assert joints is not None
         w.set_joints(joints, couple=False)
         contacts = []
-        for link in w.link_contacts(S.finger_links(w), body):
-            rows = w.closest_points(w.robot, body, constants.CONTACT_DISTANCE, link_a=link)
+        for link in w.link_contacts(S.finger_links(w), body, tol=0.004):
+            rows = w.closest_points(w.robot, body, 0.004, link_a=link)
             contacts.append(min(rows, key=lambda c: c.distance))
         assert len(contacts) >= 2
         center = trial.obj.mesh.center_mass + np.asarray(pose.position)
@@ -147,7 +147,7 @@ def test_teleported_object_pose_is_caught(slide_plan):
 
 def test_slide_outside_f_is_caught(slide_plan):
     bad = copy.deepcopy(slide_plan)
-    bad["slide"]["final_region"]["polygon"] = [[0.0, 0.5], [0.1, 0.5], [0.1, 0.6], [0.0, 0.6]]
+    bad["slide"]["final_region"] = [[0.0, 0.5], [0.1, 0.5], [0.1, 0.6], [0.0, 0.6]]
     c = check(verify_plan(bad, "bad.json"), "slide.in_region")
     assert c["status"] == "fail" and c["value"]["distance_to_boundary"] < -0.5
 

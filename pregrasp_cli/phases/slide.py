@@ -68,7 +68,7 @@ def _joint_dict(arm: JointState, hand: dict[str, float]) -> dict:
     return JointState(tuple(arm.names) + tuple(hand), tuple(arm.positions) + tuple(hand.values())).to_dict()
 
 
-def slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, joints: JointState, *,
+def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, joints: JointState, *,
           seed: int = 0, friction: float | None = None, max_simulations: int = MAX_SIMULATIONS) -> dict[str, Any]:
     """Run the slide trials; returns the ``slide`` section (conventions.md) plus ``success`` / ``reason``.
 
@@ -205,6 +205,19 @@ def slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, jo
                    performed_trial=rec["index"], target=rec["target"], success=rec["success"],
                    reason=rec["reason"] if rec["success"] else
                    f"no trial reached F; performed the best by Qm (trial {rec['index']}: {rec['reason']})")
+    return section
+
+
+def slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, joints: JointState, **kwargs):
+    """The slide section for one adapted configuration (see :func:`_slide` for the arguments).
+
+    ``final_region`` is the polygon in world x-y of conventions.md; what else is known of F (its
+    size, template, overhang band) is under ``final_region_info``.
+    """
+    section = _slide(world, physics_world, manip, mesh, mass, pose_initial, joints, **kwargs)
+    region = section["final_region"]
+    section["final_region"] = [list(map(float, xy)) for xy in region["polygon"]]
+    section["final_region_info"] = {k: v for k, v in region.items() if k != "polygon"}
     return section
 
 

@@ -202,8 +202,8 @@ def check_slide_region(ctx: _Ctx) -> Check:
     """The (replayed) final pose: mesh centroid inside F, upright within 10 deg, overhang in bounds."""
     s = ctx.plan["slide"]
     region = s.get("final_region") or {}
-    if isinstance(region, list):  # the bare polygon of conventions.md
-        region = {"polygon": region}
+    if isinstance(region, list):  # the polygon of conventions.md; the rest of F under final_region_info
+        region = {**(s.get("final_region_info") or {}), "polygon": region}
     poly = np.asarray(region.get("polygon") or [], float).reshape(-1, 2)
     T = ctx.extra.get("T_slide_final")
     if T is None:
