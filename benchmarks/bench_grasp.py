@@ -13,7 +13,9 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 from pregrasp_cli import assets, constants
 from pregrasp_cli.geometry import pose_to_matrix, resting_box
@@ -57,7 +59,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     scene = assets.load_scene(constants.DEFAULT_SCENE)
     times, ok, n = [], 0, 0
-    with TemplateStore.open() as store:
+    # a fresh database seeded from templates/ (the user's database keeps whatever it was seeded with)
+    with tempfile.TemporaryDirectory() as tmp, TemplateStore.open(Path(tmp) / "bench.sqlite", seed=True) as store:
         for name, (category, overhang, poses) in POSES.items():
             if (args.direct and category != "flat") or (args.only and name != args.only):
                 continue

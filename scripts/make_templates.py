@@ -365,13 +365,17 @@ def grasp_types() -> list[GraspType]:
     wide_thumb = (0.0, 1.2, 0.0, 0.0, 0.0)
     open_power = hand(ff=(0.0, 0.2, 0.2), mf=(0.0, 0.2, 0.2), rf=(0.0, 0.2, 0.2), lf=(0.2, 0.0, 0.2, 0.2),
                       th=wide_thumb)
+    # wrap: fingers nearly straight and the thumb low beside the palm, so that nothing but the palm
+    # meets a large object first; closing, the fingers curl round it and the thumb swings across
+    open_wrap = hand(ff=(0.0, 0.0, 0.1), mf=(0.0, 0.0, 0.1), rf=(0.0, 0.0, 0.1), lf=(0.1, 0.0, 0.0, 0.1),
+                     th=(-1.0, 0.7, 0.0, -0.5, 0.0))
     open_pinch = hand(ff=(0.0, 0.3, 0.2), mf=CURLED, rf=CURLED, lf=(0.2, 0.0, 1.3, 1.3), th=(0.3, 1.1, 0.0, 0.0, 0.0))
     reach = ["light_box_slide_to_reach", "cylinder_slide_to_reach"]
     return [
         grasp("large_diameter_wrap", "cylinder", f"{FEIX}: Large Diameter; {CUTKOSKY}: large diameter heavy wrap",
-              "power", open_power,
-              hand(ff=(0.0, 0.9, 0.8), mf=(0.0, 0.9, 0.8), rf=(0.0, 0.9, 0.8), lf=(0.3, 0.0, 0.9, 0.8),
-                   th=(0.5, 1.2, 0.0, 0.4, 0.5)),
+              "power", open_wrap,
+              hand(ff=(0.0, 1.4, 1.0), mf=(0.0, 1.4, 1.0), rf=(0.0, 1.4, 1.0), lf=(0.3, 0.0, 1.4, 1.0),
+                   th=(-0.5, 1.2, 0.0, 0.5, 0.8)),
               (-R2, -R2, 0.0), ["cylinder_slide_to_reach"],
               "Palm and all fingers around a large cylinder from the side facing the robot. Lifts: cylinder."),
         grasp("small_diameter_wrap", "cylinder", f"{FEIX}: Small Diameter; {CUTKOSKY}: small diameter heavy wrap",

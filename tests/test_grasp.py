@@ -145,8 +145,79 @@ def test_stapler_in_its_final_region_is_grasped_and_lifted(store, trial):
         from pregrasp_cli.phases.grasp import grasp_phase
 
         section = grasp_phase(world, store, trial, pose, category="light_box", max_level=1)
+        from pregrasp_cli.model import JointState
+
+        world.set_joints(JointState.from_dict(section["joints"]))
+        others = [b for b in world.bodies() if b != world.robot]
+        self_hits = world.robot_collisions(exclude=others)  # the arm planner refuses a goal in self-collision
     finally:
         world.close()
     assert section["success"] is True and section["force_closure"] is True
     assert section["lift_test"]["passed"] and section["lift_test"]["object_displacement"] <= 0.01
     assert section["epsilon"]["l1"] > 0 and len(section["contacts"]) >= 2
+    assert self_hits == []
+
+
+def _slide_plan(in_region: bool, success: bool) -> dict:
+    pose = {"position": [0.4, -0.2, 0.75], "quat_xyzw": [0.0, 0.0, 0.0, 1.0], "frame_id": "world"}
+    return {"schema": "pregrasp.plan", "phase": "slide", "seed": 0, "adapt": {"category": "light_box"},
+            "slide": {"object_pose_final": pose, "in_final_region": in_region},
+            "result": {"success": success, "reason": "slide ended outside F" if not success else "ok"}}
+
+
+@pytest.mark.parametrize("in_region,success", [(False, False), (False, True), (True, False)])
+def test_grasp_plan_refuses_after_a_failed_slide(store, trial, in_region, success):
+    from pregrasp_cli.phases.grasp import grasp_plan
+
+    world = open_world(trial)
+    try:
+        out = grasp_plan(_slide_plan(in_region, success), "p.json", world, store, trial)
+    finally:
+        world.close()
+    assert out["phase"] == "grasp" and out["result"] == {"success": False, "reason": "slide did not reach F"}
+    assert out["grasp"]["tried"] == [] and out["grasp"]["grasp_type"] is None  # nothing was sampled
+
+
+def test_finger_on_finger_is_a_self_hit(store, trial):
+    from pregrasp_cli.phases.grasp import _setup
+    from pregrasp_cli.phases.grasp_sampling import GraspSampler
+    from pregrasp_cli.phases.poses import arm_ready
+
+    world = open_world(trial)
+    try:
+        pose = assets.object_pose_on_table(trial.obj, trial.scene, 0.45, -0.3, 0.0)
+        body = _setup(world, trial, pose)
+        s = GraspSampler(world, body, pose, trial.obj.mesh.vertices, trial.obj.mesh.center_mass, 1.0,
+                         arm_ready(world))
+        world.set_joints(store.grasp_types(["large_diameter_wrap"])[0].joints_open)
+        clear = s._self_hit("ff") or s._self_hit("mf")
+        world.set_joints({"rh_FFJ4": 0.349, "rh_MFJ4": -0.349})  # index and middle abducted into each other
+        crossed = s._self_hit("ff") and s._self_hit("mf")
+        others = [b for b in world.bodies() if b != world.robot]
+        names = {n for hit in world.robot_collisions(exclude=others) for n in hit[:2]}
+    finally:
+        world.close()
+    assert not clear and crossed
+    assert names & set(s.finger_links["ff"]) and names & set(s.finger_links["mf"])
+
+
+def test_a_diagonal_side_wrap_closes_horizontally_across_its_approach(store):
+    from pregrasp_cli.phases.grasp import _setup
+    from pregrasp_cli.phases.grasp_sampling import GraspSampler
+    from pregrasp_cli.phases.poses import arm_ready
+
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    t = make_trial(assets.load_object(constants.BUNDLED_OBJECTS / "water_jug.obj"), scene)
+    world = open_world(t)
+    try:
+        pose = assets.object_pose_on_table(t.obj, scene, 0.45, -0.1, 0.0)
+        body = _setup(world, t, pose)
+        s = GraspSampler(world, body, pose, t.obj.mesh.vertices, t.obj.mesh.center_mass, 1.0, arm_ready(world))
+        grasp = store.grasp_types(["large_diameter_wrap"])[0]
+        d, closings = s.approach_world(grasp), s.closings(grasp)
+    finally:
+        world.close()
+    assert abs(d[2]) < 0.1  # a side approach (between two box axes of the jug)
+    flat = [c for c in closings if abs(c[2]) < 1e-9]
+    assert len(flat) == 2 and all(abs(c @ d) < 1e-9 for c in flat)
+    assert abs(closings[0][2]) < 1e-9  # across the 130 mm body (fits the open hand) before the 280 mm height

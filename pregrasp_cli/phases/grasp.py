@@ -259,12 +259,23 @@ def _finish(plan: dict[str, Any], section: dict[str, Any], seconds: float) -> di
 
 def grasp_plan(plan: dict[str, Any], source: str, world, store, trial: Trial, *, seed: int | None = None,
                **options) -> dict[str, Any]:
-    """A slide plan -> the grasp plan (a new dict): :func:`grasp_phase` at ``slide.object_pose_final``."""
+    """A slide plan -> the grasp plan (a new dict): :func:`grasp_phase` at ``slide.object_pose_final``.
+
+    A slide that failed (``result.success`` false or ``slide.in_final_region`` false) is refused
+    with ``result.success`` false and reason "slide did not reach F", as :mod:`phases.plan` does.
+    """
     slide = plan.get("slide")
     if not isinstance(slide, dict) or "object_pose_final" not in slide:
         raise InputError("missing: run slide first (need slide.object_pose_final)", file=source,
                          field="slide.object_pose_final")
     pose = Pose.from_dict(slide["object_pose_final"], file=source, where="slide.object_pose_final")
+    slid_ok = ((plan.get("result") or {}).get("success", True) is not False
+               and slide.get("in_final_region") is not False)
+    if not slid_ok:  # as `plan`: no grasp after a slide that left the object outside F
+        section = {"success": False, "reason": "slide did not reach F", "mode": "context", "tried": [],
+                   "grasp_types": [], "grasp_type": None, "force_closure": False, "object_pose": pose.to_dict(),
+                   "in_final_region": slide.get("in_final_region"), "seconds": 0.0}
+        return _finish(plan, section, 0.0)
     candidates = (plan.get("adapt") or {}).get("candidates") or []
     k = slide.get("candidate", 0) if isinstance(slide.get("candidate"), int) else 0
     preshape = candidates[k].get("preshape") if k < len(candidates) else None

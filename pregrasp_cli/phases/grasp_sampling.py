@@ -12,8 +12,9 @@ fingers at ``joints_open``, starts ``STANDOFF`` back along the approach from the
 the grasp centre on the object's box centre, and moves forward (conservative advancement, every
 step by arm IK) until a hand link touches the object or the table, or the grasp centre reaches
 the box centre. Each finger then closes from ``joints_open`` towards ``joints_closed`` and stops
-at the object (or the table). A sample is kept when the robot is collision-free (table, object,
-arm and palm; links of two different fingers may touch) and has at least two contacts; it is
+at the object, the table or another finger. A sample is kept when the robot is collision-free
+(table, object and self-collision of every link pair, finger on finger included: the arm
+trajectory planner refuses such a goal) and has at least two contacts; it is
 rated by :func:`pregrasp_cli.quality.evaluate_grasp`.
 
 Refinement levels (A9, "refine the sampling resolution"): level 0 tries the two shortest
@@ -219,6 +220,7 @@ class GraspSampler:
         self.hand_links = self._hand_links()
         self.finger_links = self._finger_links()
         self._frames: dict[str, GraspFrame] = {}
+        self._closings: dict[str, list[np.ndarray]] = {}
 
     # -- links ------------------------------------------------------------------------------
 
@@ -246,12 +248,6 @@ class GraspSampler:
             out[f.name] = [names[i] for i in sorted(links)]
         return out
 
-    def _finger_pair(self, a: str, b: str) -> bool:
-        """True for two links of different fingers (the templates' closed poses let fingers touch)."""
-        fa = next((f for f, links in self.finger_links.items() if a in links), None)
-        fb = next((f for f, links in self.finger_links.items() if b in links), None)
-        return fa is not None and fb is not None and fa != fb
-
     # -- poses ------------------------------------------------------------------------------
 
     def frame(self, grasp: GraspType) -> GraspFrame:
@@ -268,10 +264,18 @@ class GraspSampler:
         return d / np.linalg.norm(d)
 
     def closings(self, grasp: GraspType) -> list[np.ndarray]:
-        """World closing directions (3,) for ``grasp``: the object's box axes (both signs) orthogonal
-        to the approach, those whose extent fits the open hand first, shortest first; for a vertical
-        axis the thumb-under sign (+z) first."""
-        d = self.approach_world(grasp)
+        """World closing directions (3,) for ``grasp`` (cached per grasp type): the object's box axes
+        (both signs) orthogonal to the approach, those whose extent fits the open hand first,
+        shortest first; for a vertical axis the thumb-under sign (+z) first. A side approach between
+        two box axes (a diagonal wrap) also closes horizontally across the approach.
+        """
+        if grasp.name not in self._closings:
+            rows = self._closings_for(grasp, self.approach_world(grasp))
+            rows.sort(key=lambda t: t[:3])
+            self._closings[grasp.name] = [t[3] for t in rows]
+        return self._closings[grasp.name]
+
+    def _closings_for(self, grasp: GraspType, d: np.ndarray) -> list[tuple[bool, float, float, np.ndarray]]:
         R = self.canonical.T_world_canonical[:3, :3]
         aperture = self.frame(grasp).aperture
         out = []
@@ -282,8 +286,13 @@ class GraspSampler:
             extent = float(self.canonical.dims[i])
             for sign in ((1.0, -1.0) if i == 2 else (-1.0, 1.0)):
                 out.append((extent > aperture - 0.01, extent, -sign if i == 2 else sign, sign * axis))
-        out.sort(key=lambda t: t[:3])
-        return [t[3] for t in out]
+        if abs(d[2]) < 0.7 and not any(abs(R[:, i] @ d) > 0.95 for i in range(2)):
+            # a side approach between two box axes (a wrap from the diagonal): close horizontally across it
+            across = np.cross((0.0, 0.0, 1.0), d)
+            across = across / np.linalg.norm(across)
+            extent = float(np.abs(R.T @ across) @ self.canonical.dims)
+            out += [(extent > aperture - 0.01, extent, sign, sign * across) for sign in (-1.0, 1.0)]
+        return out
 
     def target_pose(self, grasp: GraspType, closing: np.ndarray, swing: float, pitch: float,
                     offset: float) -> np.ndarray:
@@ -361,7 +370,7 @@ class GraspSampler:
         sample.hand_pose = w.link_pose(w.hand.palm_link)
         self._close_fingers(grasp)
         sample.joints = w.get_joints()
-        hits = [h for h in w.robot_collisions() if not self._finger_pair(h[0], h[1])]
+        hits = w.robot_collisions()  # every pair, finger on finger too (the arm planner refuses those)
         if hits:
             link, other, depth = hits[0]
             sample.reason = f"collision: {link} with {other} ({depth * 1000:.1f} mm)"
@@ -381,7 +390,8 @@ class GraspSampler:
         Joints of a finger are frozen from the base outwards: when a link touches the object, its
         own joint and every joint nearer the palm stop, the more distal ones keep closing
         (GraspIt-style breakaway), so that a finger wraps instead of stopping at its first touch.
-        A step that would push a link through the surface is undone.
+        A step that would push a link through the surface is undone; a finger whose step ends in
+        another finger or the palm is put back and stops.
         """
         w = self.world
         q_open, q_closed = grasp.joints_open.as_map(), grasp.joints_closed.as_map()
@@ -391,11 +401,13 @@ class GraspSampler:
         link_of = {name: [self._links_below(j) for j in chain] for name, chain in chains.items()}
         for k in range(1, CLOSE_STEPS + 1):
             a = k / CLOSE_STEPS
+            before = {}
             for name, chain in chains.items():
                 if frozen[name] >= len(chain):
                     continue
                 free = chain[frozen[name]:]
                 prev = dict(zip(free, w.get_joints(free).positions))
+                before[name] = prev
                 w.set_joints({j: q_open.get(j, prev[j]) + a * (q_closed.get(j, prev[j]) - q_open.get(j, prev[j]))
                               for j in free})
                 for i in range(frozen[name], len(chain)):
@@ -405,6 +417,24 @@ class GraspSampler:
                     if dist <= CONTACT_TOL:
                         frozen[name] = i + 1
                         break
+            # a finger stops at another finger (or the palm), never through it: one check per step
+            for name in self._self_hit_fingers(before):
+                w.set_joints(before[name])
+                frozen[name] = len(chains[name])
+
+    def _self_hit(self, finger: str) -> bool:
+        """True if a link of ``finger`` penetrates another robot link (a finger, the palm) deeper than
+        ``MAX_PENETRATION`` (World.robot_collisions, other bodies excluded)."""
+        return finger in self._self_hit_fingers([finger])
+
+    def _self_hit_fingers(self, fingers) -> list[str]:
+        """The fingers among ``fingers`` with a link in self-collision (one collision query)."""
+        w = self.world
+        if not fingers:
+            return []
+        others = [b for b in w.bodies() if b != w.robot]
+        hit = {n for a, b, _ in w.robot_collisions(exclude=others) for n in (a, b)}
+        return [f for f in fingers if hit & set(self.finger_links[f])]
 
     def _links_below(self, joint: str) -> list[str]:
         """Links moved by ``joint`` only up to the next free joint (its own segment and fixed children)."""
