@@ -221,3 +221,30 @@ def test_a_diagonal_side_wrap_closes_horizontally_across_its_approach(store):
     flat = [c for c in closings if abs(c[2]) < 1e-9]
     assert len(flat) == 2 and all(abs(c @ d) < 1e-9 for c in flat)
     assert abs(closings[0][2]) < 1e-9  # across the 130 mm body (fits the open hand) before the 280 mm height
+
+
+def test_contacts_off_the_true_mesh_surface_make_a_sample_unstable():
+    """A grasp resting on a convex hull that bridges a concavity is not a grasp of the object."""
+    import numpy as np
+    import trimesh
+
+    from pregrasp_cli.geometry import make_transform
+    from pregrasp_cli.model import Contact, JointState
+    from pregrasp_cli.phases.grasp_sampling import GraspSample, GraspSampler
+    from pregrasp_cli.quality import evaluate_grasp
+
+    sampler = object.__new__(GraspSampler)  # only the surface check is exercised: no World needed
+    sampler.mesh = trimesh.creation.box((0.1, 0.06, 0.04))
+    sampler.T_world_object = make_transform((0.5, -0.2, 0.74))
+    on = [Contact("a", (0.55, -0.2, 0.74), (1, 0, 0), 0.0), Contact("b", (0.45, -0.2, 0.74), (-1, 0, 0), 0.0)]
+    off = [on[0], Contact("b", (0.445, -0.2, 0.74), (-1, 0, 0), 0.0)]
+    assert sampler.surface_gap(on) < 1e-9
+    assert abs(sampler.surface_gap(off) - 0.005) < 1e-9
+    quality = evaluate_grasp([*on, Contact("c", (0.5, -0.17, 0.74), (0, 1, 0), 0.0),
+                              Contact("d", (0.5, -0.23, 0.74), (0, -1, 0), 0.0)],
+                             mu=1.0, center=np.array([0.5, -0.2, 0.74]), radius=0.06, model="soft")
+    assert quality.force_closure
+    sample = GraspSample("g", 0, 0, 0, 0.0, 0.0, 0.0, np.eye(4), JointState((), ()), quality=quality)
+    assert sample.stable
+    sample.surface_gap = 0.005
+    assert not sample.stable

@@ -113,7 +113,7 @@ def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], 
         state = world.snapshot()
         try:
             sampler = GraspSampler(world, body, object_pose, obj.mesh.vertices, obj.mesh.center_mass, mu,
-                                   arm_ready(world))
+                                   arm_ready(world), mesh=obj.mesh)
             for level in range(max_level + 1):
                 for grasp, entry, reasons in live:
                     if winner is not None or entry.get("capped"):

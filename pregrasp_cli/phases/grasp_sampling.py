@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pregrasp_cli import constants
-from pregrasp_cli.geometry import canonical_frame, invert, pose_to_matrix
+from pregrasp_cli.geometry import canonical_frame, invert, pose_to_matrix, project_to_surface
 from pregrasp_cli.model import Contact, GraspType, JointState, Pose
 from pregrasp_cli.quality import GraspQuality, evaluate_grasp
 
@@ -146,10 +146,13 @@ class GraspSample:
     quality: GraspQuality | None = None
     reason: str = ""
     closing_world: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    surface_gap: float = 0.0  # m: largest distance of a contact from the true mesh surface
 
     @property
     def stable(self) -> bool:
-        return self.quality is not None and self.quality.force_closure
+        """Force closure, with every contact on the object's real surface (not only its collision hulls)."""
+        return (self.quality is not None and self.quality.force_closure
+                and self.surface_gap <= constants.CONTACT_DISTANCE)
 
     @property
     def epsilon(self) -> float:
@@ -207,8 +210,9 @@ class GraspSampler:
     """
 
     def __init__(self, world, body: int, object_pose: Pose, vertices: np.ndarray, center_local: np.ndarray,
-                 mu: float, arm_seed: JointState):
+                 mu: float, arm_seed: JointState, mesh=None):
         self.world, self.body, self.mu, self.arm_seed = world, body, float(mu), arm_seed
+        self.mesh = mesh  # the true mesh (object frame): contacts must lie on it, not only on the hulls
         self.T_world_object = pose_to_matrix(object_pose)
         shoulder = world.link_pose(world.scene.robot.shoulder_link)[:3, 3]
         self.canonical = canonical_frame(self.T_world_object, vertices, shoulder)
@@ -382,7 +386,19 @@ class GraspSampler:
         sample.quality = evaluate_grasp(sample.contacts, mu=self.mu, center=self.center,
                                         vertices=self.vertices_world, linf=False)
         sample.reason = sample.quality.reason
+        if sample.quality.force_closure and self.mesh is not None:
+            sample.surface_gap = self.surface_gap(sample.contacts)
+            if sample.surface_gap > constants.CONTACT_DISTANCE:
+                sample.reason = (f"a contact is {sample.surface_gap * 1000:.1f} mm off the mesh surface "
+                                 "(it touches a convex hull bridging a concavity)")
         return sample
+
+    def surface_gap(self, contacts: list[Contact]) -> float:
+        """Largest distance (m) of the contact points from the true mesh surface (trimesh, object frame)."""
+        points = np.array([c.position for c in contacts], dtype=float)
+        local = (points - self.T_world_object[:3, 3]) @ self.T_world_object[:3, :3]
+        _, _, distance = project_to_surface(self.mesh, local)
+        return float(np.max(distance))
 
     def _close_fingers(self, grasp: GraspType) -> None:
         """Close each finger along open -> closed; a joint stops once a link at or below it touches.
