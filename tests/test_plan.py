@@ -284,3 +284,20 @@ def test_shell_pipe_gives_the_plan_of_plan(tmp_env, tmp_path):
         assert first["sections_sha256"]["grasp"] == P.section_digest(chain["grasp"])
     if not plan["plan"]["fallbacks"]:
         assert strip(chain["slide"]) == strip(plan["slide"]) and strip(chain["grasp"]) == strip(plan["grasp"])
+
+
+def test_cli_plan_render_writes_a_picture_beside_each_plan(tmp_env, tmp_path):
+    from PIL import Image
+
+    from pregrasp_cli.cli import cli
+
+    out = tmp_path / "out"
+    r = CliRunner().invoke(cli, ["plan", str(OBJ / "stapler.obj"), "-o", str(out), "--workers", "0",
+                                 "--trial-timeout", "6", "--render"])
+    assert r.exit_code == 0 or isinstance(r.exception, NoFeasiblePlan), r.output
+    picture = out / "stapler-00.png"
+    assert picture.is_file()
+    with Image.open(picture) as im:
+        assert im.size[1] == 240 and im.size[0] >= 320  # a strip of 320 x 240 keyframes
+        lo, hi = im.convert("L").getextrema()
+        assert hi - lo > 50  # not blank
