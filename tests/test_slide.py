@@ -188,3 +188,52 @@ def test_real_adapt_output_slides(scene, tmp_env):
     assert s["in_final_region"] and s["contact_fraction"] >= 0.95 and s["max_joint_step"] <= 0.1
     assert s["final_region_info"]["frame_id"] == "world" and len(s["final_region"]) >= 3
     assert out["object"]["pose_current"] == s["object_pose_final"]
+
+
+def test_tip_ratio_tall_versus_flat_and_lying_cylinder():
+    # a 28 cm jug 13 cm across pressed on top tips (mu_t h = 0.084 > r = 0.065); a 9 cm tin 20 cm across does not
+    jug = trimesh.creation.box([0.13, 0.13, 0.28])
+    v = jug.vertices + [0.5, 0.0, 0.86]
+    c = [0.5, 0.0]
+    assert sr.support_reach(v, c, [1.0, 0.0]) == pytest.approx(0.065)
+    assert sr.tip_ratio(v, c, [1.0, 0.0], 0.28, 0.3) > S.TIP_RATIO
+    tin = trimesh.creation.box([0.2, 0.2, 0.09]).vertices + [0.5, 0.0, 0.765]
+    assert sr.tip_ratio(tin, c, [0.0, 1.0], 0.09, 0.3) < S.TIP_RATIO
+    # a lying cylinder stands on a thin strip: rolled across its axis it tips, along it it does not
+    bat = trimesh.creation.cylinder(radius=0.03, height=0.7, sections=32)
+    bat.apply_transform(make_transform([0.5, 0.0, 0.75], [0.0, 0.7071068, 0.0, 0.7071068]))
+    vb = np.asarray(bat.vertices)
+    assert sr.tip_ratio(vb, c, [0.0, 1.0], 0.06, 0.3) > S.TIP_RATIO
+    assert sr.tip_ratio(vb, c, [1.0, 0.0], 0.06, 0.3) < S.TIP_RATIO
+
+
+def test_nearest_point_of_region():
+    sq = [[0, 0], [1, 0], [1, 1], [0, 1]]
+    assert np.allclose(sr.nearest_point(sq, [2.0, 0.5]), [1.0, 0.5])
+    assert np.allclose(sr.nearest_point(sq, [0.3, 0.4]), [0.3, 0.4])
+    assert np.allclose(sr.nearest_point(sq, [-1.0, -2.0]), [0.0, 0.0])
+
+
+def test_rank_candidates_puts_tipping_top_press_after_and_drops_no_contact(scene):
+    tall = trimesh.creation.box([0.08, 0.08, 0.3])  # mu_t h = 0.09 > r = 0.04: a press on its top tips it
+    T0 = make_transform([0.6, -0.3, 0.72 + 0.15])
+    m = manip([(0.3, -0.45), (0.5, -0.45), (0.5, 0.1), (0.3, 0.1)])
+    w, _ = _worlds(scene)
+    with w:
+        b = w.add_object(tall, 0.5, T0)
+        top = S.press_configuration(w, b, T0, tall)
+        assert top is not None
+        w.reset_simulation()
+        from pregrasp_cli.phases.poses import arm_ready
+
+        away = arm_ready(w)  # the ready pose touches nothing
+        order = S.rank_candidates(w, [m, m], tall, 0.5, matrix_to_pose(T0), [away, top])
+        assert order == [1]  # the contact-free one is left out
+        assert S.candidate_ranks(w, [m], tall, 0.5, matrix_to_pose(T0), [top]) == [2]  # it would tip
+        squat = trimesh.creation.box([0.08, 0.08, 0.05])
+        T1 = make_transform([0.6, -0.3, 0.745])
+        w.reset_simulation()
+        b = w.add_object(squat, 0.5, T1)
+        press = S.press_configuration(w, b, T1, squat)
+        assert press is not None
+        assert S.candidate_ranks(w, [m, m], squat, 0.5, matrix_to_pose(T1), [away, press]) == [3, 0]

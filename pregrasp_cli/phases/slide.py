@@ -12,7 +12,11 @@ succeeds when the object ends in F, upright (10 deg), with finger contact over a
 at the table edge) each target gets the band for the object's extent across the edge at its
 final yaw. When no trial succeeds, the best simulated trial by Qm is the one performed and
 reported; its final object pose is where ``plan`` restarts. An object already in F needs no
-slide. The phase does no file IO: it gets a kinematic World, a physics World and the template store.
+slide. :func:`slide_plan` first ranks the distinct adapted configurations kinematically
+(:func:`candidate_ranks`: no contact, a side push that would have to pull, or a push that would
+tip the object over come last) and simulates at most :data:`MAX_CANDIDATES` of them; within a
+configuration, targets whose push would tip the object and, at an overhang edge, targets where
+the object lies along the edge (a narrow band) come last. The phase does no file IO: it gets a kinematic World, a physics World and the template store.
 """
 
 from __future__ import annotations
@@ -39,6 +43,8 @@ MAX_CANDIDATES = 4  # distinct adapted configurations tried by slide_plan (adapt
 PUSH_COS = 0.7  # a side push tries targets within about 45 deg of its push direction first
 PULL_COS = -0.2  # ... and none more than about 100 deg away from it
 CURL = 0.5  # rad knuckle flexion of the test press configuration
+WIDE_BAND = 0.5  # bands for an extent across the edge below this fraction of the largest come last
+TIP_RATIO = 0.8  # a push whose tipping ratio (slide_region.tip_ratio) exceeds this comes after all others
 LF_CURL = 1.3  # rad: the little finger of the test press configuration is curled in (as in the flat templates)
 
 
@@ -147,8 +153,17 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
     side = press_dir[2] > -0.5
     cos = [_cos(t[0] - c0[:2], press_dir[:2]) if side else 1.0 for t in targets]
     dist = [float(np.linalg.norm(t[0] - c0[:2])) for t in targets]
+    # a push that would tip the object over (a tall object pressed on top, a lying cylinder rolled) comes last
+    height = _push_height(verts0, touching, side)
+    mu_t = float(world.scene.friction.object_table)
+    tips = [sr.tip_ratio(verts0, c0, t[0] - c0[:2], height, mu_t) > TIP_RATIO for t in targets]
     # a finger on a side cannot pull: a side push never tries targets behind it
-    targets = [targets[i] for i in sorted(range(len(targets)), key=lambda i: (cos[i] < PUSH_COS, dist[i]))
+    # an overhang band is wider the longer the object lies across the edge (a ruler: 45 mm across, 4.5 mm
+    # along it): at the end of the slide the object should lie across it, so narrow bands come after wide ones
+    width = [float(t[2]["extent"]) if region["overhang"] is not None else 0.0 for t in targets]
+    narrow = [w < WIDE_BAND * max(width, default=0.0) for w in width]
+    targets = [targets[i] for i in sorted(range(len(targets)),
+                                          key=lambda i: (tips[i], cos[i] < PUSH_COS, narrow[i], dist[i]))
                if cos[i] >= PULL_COS]
     if not targets:
         section.update(waypoints=[], object_pose_final=pose_initial.to_dict(), in_final_region=False,
@@ -267,6 +282,61 @@ def _swept(u0, u1) -> float:
     return float((np.arctan2(u1[1], u1[0]) - np.arctan2(u0[1], u0[0]) + np.pi) % (2 * np.pi) - np.pi)
 
 
+def _push_height(verts, touching: dict, side: bool) -> float:
+    """Height (m) above the object's lowest point at which the hand drags it: the top, or the side contacts'."""
+    z0 = float(np.min(verts[:, 2]))
+    if not side or not touching:
+        return float(np.max(verts[:, 2])) - z0
+    return float(np.mean([c.position[2] for c in touching.values()])) - z0
+
+
+def rank_candidates(world, manips: list, mesh, mass: float, pose_initial: Pose, joint_states: list,
+                    friction: float | None = None) -> list[int]:
+    """Indices of the contact configurations ``joint_states`` in the order to try them (:func:`candidate_ranks`)."""
+    ranks = candidate_ranks(world, manips, mesh, mass, pose_initial, joint_states, friction)
+    order = sorted(range(len(ranks)), key=lambda i: ranks[i])
+    kept = [i for i in order if ranks[i] < 3]
+    return kept or order[:1]
+
+
+def candidate_ranks(world, manips: list, mesh, mass: float, pose_initial: Pose, joint_states: list,
+                    friction: float | None = None) -> list[int]:
+    """Rank 0 (best) .. 3 of each contact configuration in ``joint_states`` (JointState each).
+
+    Each configuration is checked kinematically towards the nearest point of its F (from the
+    ``manips``): no finger contact is worst (rank 3, left out unless every one has it); a side
+    push whose contacts face towards F (it would have to pull) or a push that would tip the object
+    (:func:`slide_region.tip_ratio` above :data:`TIP_RATIO`: a tall object pressed on top) is rank 2;
+    a side push more than about 45 deg off the way to F rank 1; the rest rank 0. Ties keep the given
+    (adapt's) order.
+    """
+    world.reset_simulation()
+    T0 = pose_to_matrix(pose_initial)
+    body = world.add_object(mesh, mass, T0, friction=friction, visual=False)
+    links = finger_links(world)
+    verts = transform_points(T0, mesh.vertices)
+    c0 = transform_points(T0, np.asarray(mesh.centroid, float)[None])[0]
+    mu_t = float(world.scene.friction.object_table)
+    ranks = []
+    for manip, joints in zip(manips, joint_states):
+        world.set_joints(joints)
+        touching = world.link_contacts(links, body)
+        if not touching:
+            ranks.append(3)
+            continue
+        press = sp.press_direction([c.normal for c in touching.values()])
+        region = sr.final_region(manip, world.scene, verts)
+        d = sr.nearest_point(region["polygon"], c0[:2]) - c0[:2]
+        if len(region["polygon"]) < 3 or np.linalg.norm(d) < 1e-3:
+            ranks.append(0)
+            continue
+        side = press[2] > -0.5
+        cos = _cos(d, press[:2]) if side else 1.0
+        tip = sr.tip_ratio(verts, c0, d, _push_height(verts, touching, side), mu_t) > TIP_RATIO
+        ranks.append(2 if (cos < PULL_COS or tip) else 1 if cos < PUSH_COS else 0)
+    return ranks
+
+
 def _cos(u, v) -> float:
     return float(np.dot(u, v) / max(np.linalg.norm(u) * np.linalg.norm(v), 1e-12))
 
@@ -283,7 +353,11 @@ def _why(check: dict, frac: float, need: float) -> str:
 
 
 def slide_plan(plan: dict[str, Any], world, physics_world, store, *, source: str = "plan") -> dict[str, Any]:
-    """The ``slide`` plan from an ``adapt`` plan: the best reachable candidate's configuration, pushed into F."""
+    """The ``slide`` plan from an ``adapt`` plan: the best reachable candidate's configuration, pushed into F.
+
+    Distinct reachable candidates are tried in the order of :func:`rank_candidates`, at most
+    :data:`MAX_CANDIDATES`; the first success, else the best by Qm, is the section.
+    """
     from pregrasp_cli.phases.context import trial_from_plan
     from pregrasp_cli.planio import advance
 
@@ -301,16 +375,18 @@ def slide_plan(plan: dict[str, Any], world, physics_world, store, *, source: str
     t0 = time.perf_counter()
     section = None
     seen: set = set()
-    best = None
+    distinct = []  # (index in adapt.candidates, manipulation, joints)
     for k, cand in enumerate(cands):
         key = (cand.get("preshape"), tuple(np.round(cand["joints"]["positions"], 3)))
         if key in seen:
             continue
         seen.add(key)
-        if len(seen) > MAX_CANDIDATES:
-            break
-        manip = choose_manipulation(store, category, cand.get("preshape"))
-        joints = JointState.from_dict(cand["joints"], file=source, where=f"adapt.candidates[{k}].joints")
+        distinct.append((k, choose_manipulation(store, category, cand.get("preshape")),
+                         JointState.from_dict(cand["joints"], file=source, where=f"adapt.candidates[{k}].joints")))
+    order = rank_candidates(world, [d[1] for d in distinct], trial.obj.mesh, trial.obj.mass, trial.pose_initial,
+                            [d[2] for d in distinct], friction=trial.obj.spec.friction)
+    best = None
+    for k, manip, joints in [distinct[i] for i in order[:MAX_CANDIDATES]]:
         section = slide(world, physics_world, manip, trial.obj.mesh, trial.obj.mass, trial.pose_initial, joints,
                         seed=trial.seed, friction=trial.obj.spec.friction)
         section["candidate"] = k

@@ -23,6 +23,7 @@ from pregrasp_cli.qp import clip_to_rectangle, polygon_area
 REACH = 0.78  # m, horizontal radius around the base axis where the hand works on the table
 MAX_TILT = np.deg2rad(10.0)
 QM_LAMBDA = 1.0
+SUPPORT_BAND = 0.003  # m: vertices this close to the lowest one form the support footprint
 
 
 def clip_convex(polygon, clip) -> np.ndarray:
@@ -194,3 +195,44 @@ def pose_checks(region: dict, T_world_object: np.ndarray, mesh) -> dict:
         "d_constraints": float(d_c),
         "qm": float(-(d_f + QM_LAMBDA * d_c)),
     }
+
+
+def nearest_point(polygon, point) -> np.ndarray:
+    """(2,) point of the convex (k, 2) polygon nearest to the (2,) ``point`` (the point itself inside)."""
+    poly = np.asarray(polygon, float).reshape(-1, 2)
+    p = np.asarray(point, float)[:2]
+    if len(poly) < 3 or inside(poly, p):
+        return p.copy()
+    best, out = np.inf, p.copy()
+    for i in range(len(poly)):
+        a, b = poly[i - 1], poly[i]
+        ab = b - a
+        t = np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-18), 0.0, 1.0)
+        q = a + t * ab
+        d = float(np.linalg.norm(p - q))
+        if d < best:
+            best, out = d, q
+    return out
+
+
+def support_reach(vertices_world, centroid, direction, band: float = SUPPORT_BAND) -> float:
+    """Distance (m) from the centroid's vertical to the support footprint's edge along ``direction`` (2,).
+
+    The footprint is the set of (n, 3) world vertices within ``band`` of the lowest one.
+    """
+    v = np.asarray(vertices_world, float)
+    low = v[v[:, 2] <= v[:, 2].min() + band][:, :2]
+    u = np.asarray(direction, float)[:2]
+    u = u / max(float(np.linalg.norm(u)), 1e-12)
+    return max(0.0, float(((low - np.asarray(centroid, float)[:2]) @ u).max()))
+
+
+def tip_ratio(vertices_world, centroid, direction, push_height: float, mu_table: float) -> float:
+    """``mu_t z / r``: above 1 a push at height ``z`` (m above the table) along ``direction`` tips the object.
+
+    Dragging against table friction ``mu_t N`` at height ``z`` turns the object about the leading
+    edge of its footprint (``r`` from the centroid, :func:`support_reach`) once ``mu_t N z > N r``;
+    for a press from above ``z`` is the object's height, for a side push the contact height.
+    """
+    r = support_reach(vertices_world, centroid, direction)
+    return float(mu_table * max(0.0, push_height) / max(r, 1e-6))
