@@ -495,3 +495,12 @@ def project_to_surface(mesh: trimesh.Trimesh, point) -> tuple[np.ndarray, np.nda
     if single:
         return closest[0], best_normal[0], float(dist[0])
     return closest, best_normal, dist
+
+
+def region_polygon_world(region, base_pose: Pose) -> np.ndarray:
+    """(k, 2) world x-y corners of a ``model.FinalRegion`` stored in ``robot`` (base) or ``world`` frame."""
+    poly = np.asarray(region.polygon, dtype=float).reshape(-1, 2)
+    if region.frame_id != "robot":
+        return poly
+    pts = np.column_stack([poly, np.zeros(len(poly))])
+    return transform_points(pose_to_matrix(base_pose), pts)[:, :2]

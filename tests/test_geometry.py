@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from pregrasp_cli import geometry as g
 from pregrasp_cli.errors import InputError
-from pregrasp_cli.model import StartPoseSpec
+from pregrasp_cli.model import Pose, StartPoseSpec
 
 FAST = settings(max_examples=40, deadline=None)
 
@@ -309,3 +309,14 @@ def test_bad_input_raises_input_error_naming_the_field():
     with pytest.raises(InputError) as exc:
         g.hand_rotation((0, 0, 1), (0, 0, 2))
     assert exc.value.field == "yaw_axis"
+
+
+def test_region_polygon_world_follows_the_robot_base():
+    from pregrasp_cli.geometry import region_polygon_world
+    from pregrasp_cli.model import FinalRegion
+
+    region = FinalRegion(((0.1, 0.0), (0.3, 0.0), (0.3, 0.2)), "robot")
+    base = Pose((1.0, 2.0, 0.7), (0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)))  # 90 deg about z
+    world = region_polygon_world(region, base)
+    assert np.allclose(world, [[1.0, 2.1], [1.0, 2.3], [0.8, 2.3]])
+    assert np.allclose(region_polygon_world(FinalRegion(region.polygon, "world"), base), region.polygon)

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from pregrasp_cli.errors import InputError
-from pregrasp_cli.geometry import matrix_to_pose
+from pregrasp_cli.geometry import matrix_to_pose, region_polygon_world
 from pregrasp_cli.model import GraspType, Pose
 from pregrasp_cli.phases.context import Trial
 from pregrasp_cli.phases.grasp_lift import FINGER_TORQUE, lift_test
@@ -50,7 +50,8 @@ def _point_in_polygon(x: float, y: float, poly) -> bool:
     return inside
 
 
-def feasible_grasp_types(store, category: str, preshape: str | None, object_xy) -> tuple[list[str], str]:
+def feasible_grasp_types(store, category: str, preshape: str | None, object_xy,
+                         base_pose: Pose | None = None) -> tuple[list[str], str]:
     """``G_F`` (Eq. 6) and how it was found.
 
     The grasp types the preshape allows (all of the category's, without a preshape) that a
@@ -62,8 +63,9 @@ def feasible_grasp_types(store, category: str, preshape: str | None, object_xy) 
     allowed = None
     if preshape is not None:
         allowed = list(store.get("preshape", preshape).grasp_types)
+    base = base_pose if base_pose is not None else Pose((0.0, 0.0, 0.0))
     holding = [m for m in manips if _point_in_polygon(float(object_xy[0]), float(object_xy[1]),
-                                                      m.final_region.polygon)]
+                                                      region_polygon_world(m.final_region, base))]
     used = holding or manips
     in_f = list(dict.fromkeys(g for m in used for g in m.grasp_types))
     names = [g for g in (allowed if allowed is not None else in_f) if g in in_f]
@@ -212,7 +214,8 @@ def grasp_phase(world, store, trial: Trial, object_pose: Pose, *, category: str,
                 seed: int = 0, mu: float = DEFAULT_MU, finger_torque: float = FINGER_TORQUE,
                 max_level: int = MAX_LEVEL) -> dict[str, Any]:
     """The context grasp planner: ``G_F`` of ``preshape`` at ``object_pose``, ranked by the templates' order."""
-    names, how = feasible_grasp_types(store, category, preshape, object_pose.position[:2])
+    names, how = feasible_grasp_types(store, category, preshape, object_pose.position[:2],
+                                      trial.scene.robot.base_pose)
     if not names:
         return {"success": False, "reason": f"G_F is empty ({how})", "grasp_types": [], "tried": [],
                 "grasp_types_source": how, "mode": "context", "force_closure": False, "grasp_type": None}

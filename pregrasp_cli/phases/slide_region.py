@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pregrasp_cli.geometry import transform_points
+from pregrasp_cli.geometry import region_polygon_world, transform_points
 from pregrasp_cli.model import Manipulation, Scene
 from pregrasp_cli.qp import clip_to_rectangle, polygon_area
 
@@ -77,12 +77,7 @@ def final_region(manip: Manipulation, scene: Scene, vertices_world=None) -> dict
     """
     fr = manip.final_region
     base = scene.robot.base_pose
-    from pregrasp_cli.geometry import pose_to_matrix
-
-    poly = np.asarray(fr.polygon, float)
-    if fr.frame_id == "robot":
-        pts = np.column_stack([poly, np.zeros(len(poly))])
-        poly = transform_points(pose_to_matrix(base), pts)[:, :2]
+    poly = region_polygon_world(fr, base)
     lo, hi = table_rectangle(scene)
     poly = _ccw(clip_to_rectangle(_ccw(poly), lo, hi)) if len(poly) else poly
     centre = np.asarray(base.position[:2], float)
