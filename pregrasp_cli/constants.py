@@ -26,6 +26,11 @@ MAX_PENETRATION = 0.002  # m: deeper than this is a collision
 IK_POSITION_TOLERANCE = 0.005  # m
 IK_ORIENTATION_TOLERANCE = 0.0523598776  # rad (3 deg)
 APPROACH_STEP = 0.002  # m
+#: A contact point must lie this close to the true mesh surface (m): exactly for one convex hull,
+#: within the approximation error of vhacd for a convex decomposition (a hull bridging a concavity,
+#: e.g. a stapler's jaw gap, lies further out and is caught).
+SURFACE_TOLERANCE = 0.002
+SURFACE_TOLERANCE_DECOMPOSED = 0.005
 
 #: Meshes whose largest extent exceeds this (in metres) are taken to be in millimetres.
 MAX_OBJECT_EXTENT = 5.0

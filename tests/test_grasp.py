@@ -246,5 +246,53 @@ def test_contacts_off_the_true_mesh_surface_make_a_sample_unstable():
     assert quality.force_closure
     sample = GraspSample("g", 0, 0, 0, 0.0, 0.0, 0.0, np.eye(4), JointState((), ()), quality=quality)
     assert sample.stable
-    sample.surface_gap = 0.005
+    sample.surface_gap = 0.005  # 5 mm off an exact hull: not on the object
     assert not sample.stable
+    sample.surface_tolerance = 0.005  # within vhacd's approximation of a decomposed object
+    assert sample.stable
+    sample.surface_gap = 0.0065  # the stapler's bridged jaw gap: still caught
+    assert not sample.stable
+
+
+def test_contact_model_sets_torsion_and_undo_restores_it(trial):
+    from pregrasp_cli.errors import InputError
+    from pregrasp_cli.phases.grasp_lift import grasp_contact_model, hand_links
+    from pregrasp_cli.sim.contact import contact_model, set_contact_model
+
+    world = open_world(trial)
+    try:
+        pose = assets.object_pose_on_table(trial.obj, trial.scene, 0.4, -0.2, 0.0)
+        body = world.add_object(trial.obj.mesh, trial.obj.spec.mass, pose, visual=False)
+        links = hand_links(world)
+        tips = [world.link_id(f.tip_link) for f in world.hand.fingers]
+        palm = world.link_id(world.hand.palm_link)
+        assert set(tips) | {palm} <= set(links)
+        assert not set(links) & {world.link_id(f"lbr_iiwa_link_{i}") for i in range(1, 8)}
+        spin0 = contact_model(world, world.robot, tips[0])["spinning"]
+        lateral0 = contact_model(world, world.robot, tips[0])["lateral"]
+        undo = grasp_contact_model(world, body, anchor=True, tip_spinning=0.004)
+        assert contact_model(world, world.robot, tips[0])["spinning"] == pytest.approx(0.004)
+        assert contact_model(world, world.robot, palm)["spinning"] == pytest.approx(spin0)  # tips only
+        assert contact_model(world, world.robot, tips[0])["lateral"] == pytest.approx(lateral0)  # mu unchanged
+        undo()
+        assert contact_model(world, world.robot, tips[0])["spinning"] == pytest.approx(spin0)
+        assert set_contact_model(world, body, None, spinning=0.001) == [-1]
+        assert contact_model(world, body)["spinning"] == pytest.approx(0.001)
+        with pytest.raises(InputError, match="spinning"):
+            set_contact_model(world, body, None, spinning=-1.0)
+        with pytest.raises(InputError, match="links"):
+            set_contact_model(world, body, ["no_such_link"])
+    finally:
+        world.close()
+
+
+def test_smooth_lift_profile_starts_and_ends_at_rest():
+    from pregrasp_cli.phases.grasp_lift import lift_profile
+
+    a = np.linspace(0.0, 1.0, 101)
+    for profile in ("linear", "smooth"):
+        s = np.array([lift_profile(x, profile) for x in a])
+        assert s[0] == 0.0 and s[-1] == pytest.approx(1.0) and np.all(np.diff(s) >= 0)
+    smooth = np.array([lift_profile(x, "smooth") for x in a])
+    assert smooth[1] < 1e-4 and 1 - smooth[-2] < 1e-4  # zero velocity at both ends
+    assert lift_profile(0.01, "linear") == pytest.approx(0.01) and lift_profile(2.0, "smooth") == 1.0

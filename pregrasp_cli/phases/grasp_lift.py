@@ -7,6 +7,9 @@ configuration, with a force limit = the torque bound), the arm lifts the palm by
 along world z (joint-space interpolation between two IK solutions, position control) and holds for
 ``HOLD_TIME``. The test passes when the object's pose in the palm frame moved less than
 ``MAX_DISPLACEMENT`` between the end of the squeeze and the end of the hold, and the object rose.
+During squeeze and lift the hand links and the object use anchored (static) friction
+(:func:`grasp_contact_model`, ``sim/contact.py``); the friction coefficients stay the scene's, and
+the contact model is undone afterwards so that the World's other users see the default one.
 """
 
 from __future__ import annotations
@@ -18,10 +21,11 @@ import numpy as np
 from pregrasp_cli.geometry import invert, pose_to_matrix, rotation_angle
 from pregrasp_cli.model import GraspType, JointState, Pose
 from pregrasp_cli.sim import TIME_STEP
+from pregrasp_cli.sim.contact import contact_model, set_contact_model
 
 LIFT_HEIGHT = 0.10  # m
 HOLD_TIME = 1.0  # s
-SQUEEZE_TIME = 0.25  # s
+SQUEEZE_TIME = 0.5  # s (0.25 s left fingers still closing when the lift began; measured, see ANCHOR)
 LIFT_TIME = 0.5  # s
 MAX_DISPLACEMENT = 0.01  # m
 FINGER_TORQUE = 0.8  # N m per hand joint (0.3-1.0 held in the measured prototype)
@@ -42,6 +46,16 @@ def torque_bounds(hand_joints, finger_torque: float) -> dict[str, float]:
         out[n] = effort if short.startswith("WR") else float(finger_torque) * effort / FINGER_EFFORT
     return out
 ARM_FORCE = 500.0  # N m per arm joint
+#: Contact model during the lift (pregrasp_cli.sim.contact): anchored (static) friction on the hand
+#: links and the object (coefficients unchanged); optional spinning friction (m) on the fingertips,
+#: the soft-finger torsion of quality.py. Measured on 16 recorded lift candidates (bench_grasp
+#: --max-level 1, commit e3b37c3): 3/16 held without anchors, 5/16 with, 8/16 with anchors and a
+#: 0.5 s squeeze; tip spinning 0.002/0.004 m gave 8/16 and 3/16 (noise, not a gain), so it is off.
+ANCHOR = True
+TIP_SPINNING = 0.0
+#: Lift profile: "linear" (constant velocity from the first step) or "smooth" (quintic, zero
+#: velocity and acceleration at both ends).
+LIFT_PROFILE = "linear"
 CHECK_EVERY = 24  # steps between slip checks
 ABORT_DISPLACEMENT = 2 * MAX_DISPLACEMENT  # the test stops early (and fails) past this slip
 
@@ -77,6 +91,46 @@ def squeeze_targets(grasp: GraspType, joints: JointState, hand_joints) -> dict[s
     return out
 
 
+def hand_links(world) -> list[int]:
+    """Link ids of the World's hand: the mount link and everything below it."""
+    p, robot = world._p, world.robot
+    mount = world.link_id(world.hand.mount_link)
+    out = {mount}
+    for j in range(p.getNumJoints(robot)):  # pybullet lists parents before children
+        if p.getJointInfo(robot, j)[16] in out:
+            out.add(j)
+    return sorted(out)
+
+
+def lift_profile(a: float, profile: str = "linear") -> float:
+    """Fraction of the lift done at time fraction ``a`` in [0, 1] (linear or quintic smoothstep)."""
+    a = min(max(float(a), 0.0), 1.0)
+    if profile == "smooth":
+        return a * a * a * (10.0 - 15.0 * a + 6.0 * a * a)
+    return a
+
+
+def grasp_contact_model(world, body: int, *, anchor: bool | None = None, tip_spinning: float | None = None):
+    """Apply the lift's contact model to hand links and object ``body``; returns an undo callable."""
+    anchor = ANCHOR if anchor is None else anchor
+    tip_spinning = TIP_SPINNING if tip_spinning is None else tip_spinning
+    robot = world.robot
+    links = hand_links(world)
+    tips = [world.link_id(f.tip_link) for f in world.hand.fingers]
+    before = {(robot, k): contact_model(world, robot, k)["spinning"] for k in tips}
+    before[(body, -1)] = contact_model(world, body, -1)["spinning"]
+    set_contact_model(world, robot, links, anchor=anchor)
+    set_contact_model(world, body, [-1], anchor=anchor)
+    if tip_spinning > 0:
+        set_contact_model(world, robot, tips, anchor=anchor, spinning=tip_spinning)
+
+    def undo() -> None:
+        set_contact_model(world, robot, links, anchor=False)
+        for (b, k), spin in before.items():
+            set_contact_model(world, b, [k], anchor=False, spinning=spin)
+    return undo
+
+
 def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointState, *,
               finger_torque: float = FINGER_TORQUE, seed: int = 0, state: tuple[int, int] | None = None
               ) -> LiftResult:
@@ -110,8 +164,7 @@ def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
         world.restore(state[0])
         body = state[1]
     world.set_joints(joints)
-    palm = world.hand.palm_link
-    arm, hand = world.arm_joint_names, world.hand_joint_names
+    palm, arm = world.hand.palm_link, world.arm_joint_names
     q = joints.as_map()
     q_arm0 = {n: q[n] for n in arm}
     T_palm0 = world.link_pose(palm)
@@ -123,6 +176,17 @@ def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
                           f"lifted pose unreachable: {ik.reason}")
     q_arm1 = ik.joints.as_map()
     world.set_joints(joints)
+    undo = grasp_contact_model(world, body)
+    try:
+        return _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finger_torque)
+    finally:
+        undo()
+
+
+def _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finger_torque) -> LiftResult:
+    """The dynamic part of :func:`lift_test` (robot at the grasp, contact model set)."""
+    palm = world.hand.palm_link
+    arm, hand = world.arm_joint_names, world.hand_joint_names
     world.drive_joints(q_arm0, ARM_FORCE)
     world.drive_joints(squeeze_targets(grasp, joints, hand), torque_bounds(hand, finger_torque))
     world.step(int(round(SQUEEZE_TIME / TIME_STEP)))
@@ -138,7 +202,7 @@ def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
     aborted = False
     for k in range(1, n_lift + n_hold + 1):
         if k <= n_lift:
-            a = k / n_lift
+            a = lift_profile(k / n_lift, LIFT_PROFILE)
             world.drive_joints({n: (1 - a) * q_arm0[n] + a * q_arm1[n] for n in arm}, ARM_FORCE)
         world.step(1)
         if k % CHECK_EVERY == 0 and slipped() > ABORT_DISPLACEMENT:

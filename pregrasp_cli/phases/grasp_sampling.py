@@ -147,12 +147,13 @@ class GraspSample:
     reason: str = ""
     closing_world: tuple[float, float, float] = (0.0, 0.0, 0.0)
     surface_gap: float = 0.0  # m: largest distance of a contact from the true mesh surface
+    surface_tolerance: float = constants.SURFACE_TOLERANCE
 
     @property
     def stable(self) -> bool:
         """Force closure, with every contact on the object's real surface (not only its collision hulls)."""
         return (self.quality is not None and self.quality.force_closure
-                and self.surface_gap <= constants.CONTACT_DISTANCE)
+                and self.surface_gap <= self.surface_tolerance)
 
     @property
     def epsilon(self) -> float:
@@ -213,6 +214,9 @@ class GraspSampler:
                  mu: float, arm_seed: JointState, mesh=None):
         self.world, self.body, self.mu, self.arm_seed = world, body, float(mu), arm_seed
         self.mesh = mesh  # the true mesh (object frame): contacts must lie on it, not only on the hulls
+        decomposed = getattr(world.objects.get(body), "collision", "convex") == "vhacd"
+        self.surface_tolerance = (constants.SURFACE_TOLERANCE_DECOMPOSED if decomposed
+                                  else constants.SURFACE_TOLERANCE)
         self.T_world_object = pose_to_matrix(object_pose)
         shoulder = world.link_pose(world.scene.robot.shoulder_link)[:3, 3]
         self.canonical = canonical_frame(self.T_world_object, vertices, shoulder)
@@ -388,7 +392,8 @@ class GraspSampler:
         sample.reason = sample.quality.reason
         if sample.quality.force_closure and self.mesh is not None:
             sample.surface_gap = self.surface_gap(sample.contacts)
-            if sample.surface_gap > constants.CONTACT_DISTANCE:
+            sample.surface_tolerance = self.surface_tolerance
+            if sample.surface_gap > self.surface_tolerance:
                 sample.reason = (f"a contact is {sample.surface_gap * 1000:.1f} mm off the mesh surface "
                                  "(it touches a convex hull bridging a concavity)")
         return sample

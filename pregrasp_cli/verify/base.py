@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from pregrasp_cli import constants
 from pregrasp_cli.geometry import pose_to_matrix, rotation_angle
 from pregrasp_cli.model import Pose
 
@@ -16,8 +17,8 @@ LIMIT_EPS = 1e-6  # rad
 POSITION_TOLERANCE = 0.01  # m, replayed vs recorded object pose
 ANGLE_TOLERANCE = math.radians(5.0)  # rad
 MAX_TILT = math.radians(10.0)  # rad, upright in F
-SURFACE_TOLERANCE = 0.002  # m, contact to mesh surface (convex collision shape)
-SURFACE_TOLERANCE_CONCAVE = 0.005  # m, when the collision shape is a convex decomposition
+SURFACE_TOLERANCE = constants.SURFACE_TOLERANCE  # m, contact to mesh surface (convex collision shape)
+SURFACE_TOLERANCE_CONCAVE = constants.SURFACE_TOLERANCE_DECOMPOSED  # m, for a convex decomposition
 LINK_TOLERANCE = 0.004  # m, contact link to object at the grasp joints
 OBJECT_TOLERANCE = 0.01  # m, penetration of the manipulated object allowed along the trajectory
 EPSILON_ABS, EPSILON_REL = 1e-6, 1e-3
