@@ -151,6 +151,17 @@ def slide_cmd(plan_path, output, db_path) -> None:
 # --------------------------------------------------------------------------------------------
 
 
+def _mesh_grasp_plan(mesh_path, scene_path, seed):
+    """The trial and a fresh grasp plan for a mesh given on the command line (``--direct``, ``--strategy``)."""
+    from pregrasp_cli import assets, constants
+    from pregrasp_cli.phases.context import make_trial, new_trial_plan
+
+    scene_file = scene_path or constants.DEFAULT_SCENE
+    trial = make_trial(assets.load_object(mesh_path), assets.load_scene(scene_file), scene_path=scene_file,
+                       seed=seed or 0)
+    return trial, new_trial_plan(trial, "grasp")
+
+
 @cli.command("grasp")
 @click.argument("plan_path", metavar="SLIDE.json|-|CLASSIFY.json|MESH")
 @click.option("--direct", is_flag=True,
@@ -171,12 +182,12 @@ def slide_cmd(plan_path, output, db_path) -> None:
 def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, output, hand_name,
                   strategy) -> None:
     """Final grasp with G_F after a slide (writes phase `grasp`); --direct: the context-free baseline."""
-    from pregrasp_cli import assets, constants
+    from pregrasp_cli import assets
     from pregrasp_cli.errors import NoFeasiblePlan
-    from pregrasp_cli.phases.context import envelope_sections, make_trial, open_world, trial_from_plan
+    from pregrasp_cli.phases.context import open_world, trial_from_plan
     from pregrasp_cli.phases.grasp import direct_plan, grasp_plan
     from pregrasp_cli.phases.poses import parse_pose
-    from pregrasp_cli.planio import new_plan, read_plan, write_plan
+    from pregrasp_cli.planio import read_plan, write_plan
     from pregrasp_cli.store import TemplateStore
 
     source = "<stdin>" if plan_path == "-" else plan_path
@@ -191,13 +202,7 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
         if plan_path != "-" and assets.is_mesh_file(Path(plan_path)):
             if pose is None:
                 raise click.UsageError("--strategy on a mesh needs --pose x,y,yaw")
-            scene = assets.load_scene(scene_path or constants.DEFAULT_SCENE)
-            trial = make_trial(assets.load_object(plan_path), scene, scene_path=scene_path or constants.DEFAULT_SCENE,
-                               seed=seed or 0)
-            s = envelope_sections(trial)
-            plan = new_plan("grasp", seed=trial.seed, inputs=s["inputs"], robot=s["robot"],
-                            environment=s["environment"], obj=s["object"])
-            plan["scene"] = s["scene"]
+            trial, plan = _mesh_grasp_plan(plan_path, scene_path, seed)
             object_pose = assets.object_pose_on_table(trial.obj, trial.scene, *parse_pose(pose))
         else:
             plan = read_plan(plan_path, phases=("slide", "grasp", "plan"))
@@ -225,13 +230,7 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
         x, y, yaw = parse_pose(pose)
         is_mesh = plan_path != "-" and assets.is_mesh_file(Path(plan_path))
         if is_mesh:
-            scene = assets.load_scene(scene_path or constants.DEFAULT_SCENE)
-            trial = make_trial(assets.load_object(plan_path), scene, scene_path=scene_path or constants.DEFAULT_SCENE,
-                               seed=seed or 0)
-            s = envelope_sections(trial)
-            plan = new_plan("grasp", seed=trial.seed, inputs=s["inputs"], robot=s["robot"],
-                            environment=s["environment"], obj=s["object"])
-            plan["scene"] = s["scene"]
+            trial, plan = _mesh_grasp_plan(plan_path, scene_path, seed)
         else:
             plan = read_plan(plan_path)
             trial = trial_from_plan(plan, source)

@@ -17,8 +17,7 @@ from pregrasp_cli.assets import LoadedObject
 from pregrasp_cli.classifier import INPUT_NAMES, Classifier
 from pregrasp_cli.errors import InputError
 from pregrasp_cli.features import object_features
-from pregrasp_cli.phases.context import Trial, envelope_sections
-from pregrasp_cli.planio import new_plan
+from pregrasp_cli.phases.context import Trial, new_trial_plan
 
 
 @dataclass(frozen=True)
@@ -103,18 +102,8 @@ def classify(
 
 def classify_plan(trial: Trial, classifier: Classifier, *, force_category: str | None = None) -> dict[str, Any]:
     """The ``classify`` plan of one trial: envelope + ``classify`` section + timing + result."""
-    sections = envelope_sections(trial)
-    inputs = dict(sections["inputs"])
-    inputs["templates"] = {"path": classifier.database, "examples_hash": classifier.examples_hash}
-    plan = new_plan(
-        "classify",
-        seed=trial.seed,
-        inputs=inputs,
-        robot=sections["robot"],
-        environment=sections["environment"],
-        obj=sections["object"],
-    )
-    plan["scene"] = sections["scene"]
+    plan = new_trial_plan(trial, "classify", inputs={
+        "templates": {"path": classifier.database, "examples_hash": classifier.examples_hash}})
     t0 = time.perf_counter()
     result = classify(trial, classifier, force_category=force_category)
     plan["timings"]["classify"] = time.perf_counter() - t0

@@ -177,6 +177,17 @@ def envelope_sections(trial: Trial) -> dict[str, Any]:
     }
 
 
+def new_trial_plan(trial: Trial, phase: str, *, inputs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """A fresh plan for ``trial`` at ``phase``: the envelope of conventions.md plus the whole scene."""
+    from pregrasp_cli.planio import new_plan
+
+    sections = envelope_sections(trial)
+    plan = new_plan(phase, seed=trial.seed, inputs={**sections["inputs"], **(inputs or {})},
+                    robot=sections["robot"], environment=sections["environment"], obj=sections["object"])
+    plan["scene"] = sections["scene"]
+    return plan
+
+
 def trial_from_plan(plan: dict[str, Any], source: str) -> Trial:
     """Rebuild the Trial of a plan from the plan alone (mesh file checked against its sha256)."""
     try:

@@ -52,7 +52,7 @@ from pregrasp_cli.phases.grasp import DIRECT_TIME_CAP, direct_plan, grasp_phase,
 from pregrasp_cli.phases.plan_batch import default_workers, run_batch
 from pregrasp_cli.phases.plan_tables import experiment_table, summarise, table_csv
 from pregrasp_cli.phases.poses import select_pose
-from pregrasp_cli.phases.slide import choose_manipulation, slide, slide_plan
+from pregrasp_cli.phases.slide import choose_manipulation, finish_slide_plan, slide, slide_plan
 from pregrasp_cli.phases.trajectory import home_configuration, plan_lift, plan_segment
 from pregrasp_cli.planio import advance, new_plan
 from pregrasp_cli.sim import silence_stdout
@@ -202,13 +202,7 @@ def _slide_attempt(adapted: dict, k: int, manip, seed: int, world, physics, tria
     section = slide(world, physics, manip, trial.obj.mesh, trial.obj.mass, trial.pose_initial, joints, seed=seed,
                     friction=trial.obj.spec.friction)
     section["candidate"] = k
-    out["timings"]["slide"] = time.perf_counter() - t0
-    success, reason = section.pop("success"), section.pop("reason")
-    section["reason"] = reason
-    out["slide"] = section
-    out["object"]["pose_current"] = section["object_pose_final"]
-    out["result"] = {"success": bool(success), "reason": reason}
-    return out
+    return finish_slide_plan(out, section, time.perf_counter() - t0)
 
 
 def _combos(adapted: dict, store, category: str, config: PlanConfig, rng_seed: int) -> list[tuple[int, Any]]:

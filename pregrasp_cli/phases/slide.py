@@ -394,8 +394,15 @@ def slide_plan(plan: dict[str, Any], world, physics_world, store, *, source: str
             best = section
         if section["success"]:
             break
-    section = best
-    out["timings"]["slide"] = time.perf_counter() - t0
+    return finish_slide_plan(out, best, time.perf_counter() - t0)
+
+
+def finish_slide_plan(out: dict[str, Any], section: dict[str, Any], seconds: float) -> dict[str, Any]:
+    """Put a slide ``section`` (with ``success``/``reason``) into plan ``out``, with its time and result.
+
+    ``object.pose_current`` is where the slide left the object, so that ``plan`` can restart from it.
+    """
+    out["timings"]["slide"] = seconds
     success, reason = section.pop("success"), section.pop("reason")
     section["reason"] = reason
     out["slide"] = section
