@@ -176,6 +176,10 @@ def test_grasp_plan_refuses_after_a_failed_slide(store, trial, in_region, succes
         world.close()
     assert out["phase"] == "grasp" and out["result"] == {"success": False, "reason": "slide did not reach F"}
     assert out["grasp"]["tried"] == [] and out["grasp"]["grasp_type"] is None  # nothing was sampled
+    from pregrasp_cli import results
+
+    failed = results.parse_section(out, "grasp")  # a failed grasp still has every field of the contract
+    assert failed.hand_pose is None and failed.contacts == () and failed.force_closure is False
 
 
 def test_finger_on_finger_is_a_self_hit(store, trial):

@@ -250,12 +250,20 @@ def _category_of(plan: dict[str, Any], source: str) -> str:
     return category
 
 
-def _finish(plan: dict[str, Any], section: dict[str, Any], seconds: float) -> dict[str, Any]:
+#: The fields conventions.md names for the grasp section, as they read when no grasp was found.
+GRASP_SECTION_DEFAULTS: dict[str, Any] = {
+    "grasp_type": None, "object_pose": None, "hand_pose": None, "joints": None, "contacts": [],
+    "friction": {}, "force_closure": False, "epsilon": None, "lift_test": None,
+}
+
+
+def finish_grasp_plan(plan: dict[str, Any], section: dict[str, Any], seconds: float) -> dict[str, Any]:
+    """The grasp plan: ``plan`` advanced to phase ``grasp`` with ``section`` (every contract field present)."""
     from pregrasp_cli.planio import advance  # same layer below phases
 
     out = advance(plan, "grasp")
     out.setdefault("timings", {})["grasp"] = seconds
-    out["grasp"] = section
+    out["grasp"] = {**GRASP_SECTION_DEFAULTS, **section}
     out["result"] = {"success": bool(section["success"]), "reason": section["reason"]}
     return out
 
@@ -278,7 +286,7 @@ def grasp_plan(plan: dict[str, Any], source: str, world, store, trial: Trial, *,
         section = {"success": False, "reason": "slide did not reach F", "mode": "context", "tried": [],
                    "grasp_types": [], "grasp_type": None, "force_closure": False, "object_pose": pose.to_dict(),
                    "in_final_region": slide.get("in_final_region"), "seconds": 0.0}
-        return _finish(plan, section, 0.0)
+        return finish_grasp_plan(plan, section, 0.0)
     candidates = (plan.get("adapt") or {}).get("candidates") or []
     k = slide.get("candidate", 0) if isinstance(slide.get("candidate"), int) else 0
     preshape = candidates[k].get("preshape") if k < len(candidates) else None
@@ -286,7 +294,7 @@ def grasp_plan(plan: dict[str, Any], source: str, world, store, trial: Trial, *,
     section = grasp_phase(world, store, trial, pose, category=_category_of(plan, source), preshape=preshape,
                           seed=int(plan.get("seed", 0) if seed is None else seed), **options)
     section["in_final_region"] = slide.get("in_final_region")
-    return _finish(plan, section, time.perf_counter() - t0)
+    return finish_grasp_plan(plan, section, time.perf_counter() - t0)
 
 
 def direct_plan(plan: dict[str, Any], world, store, trial: Trial, pose: Pose, *, seed: int = 0,
@@ -294,7 +302,7 @@ def direct_plan(plan: dict[str, Any], world, store, trial: Trial, pose: Pose, *,
     """Any plan (or a fresh envelope) -> a grasp plan of the direct baseline at ``pose``."""
     t0 = time.perf_counter()
     section = direct_grasp(world, store, trial, pose, seed=seed, **options)
-    return _finish(plan, section, time.perf_counter() - t0)
+    return finish_grasp_plan(plan, section, time.perf_counter() - t0)
 
 
 def strategy_section(obj, object_pose: Pose, hand, strategy: str, *, table_height: float,
@@ -335,4 +343,4 @@ def strategy_plan(plan: dict[str, Any], obj, object_pose: Pose, hand, strategy: 
     """Any plan -> a grasp plan whose section is :func:`strategy_section`."""
     t0 = time.perf_counter()
     section = strategy_section(obj, object_pose, hand, strategy, table_height=table_height)
-    return _finish(plan, section, time.perf_counter() - t0)
+    return finish_grasp_plan(plan, section, time.perf_counter() - t0)

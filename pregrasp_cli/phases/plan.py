@@ -48,7 +48,7 @@ from pregrasp_cli.model import Category, JointState, Pose, Scene
 from pregrasp_cli.phases.adapt import AdaptConfig, adapt_plan
 from pregrasp_cli.phases.classify import classify, classify_plan
 from pregrasp_cli.phases.context import envelope_sections, make_trial, open_world, trial_from_plan
-from pregrasp_cli.phases.grasp import DIRECT_TIME_CAP, direct_plan, grasp_phase, grasp_plan
+from pregrasp_cli.phases.grasp import DIRECT_TIME_CAP, direct_plan, finish_grasp_plan, grasp_phase, grasp_plan
 from pregrasp_cli.phases.plan_batch import default_workers, run_batch
 from pregrasp_cli.phases.plan_tables import experiment_table, summarise, table_csv
 from pregrasp_cli.phases.poses import select_pose
@@ -446,10 +446,7 @@ def direct_trial(trial, store, config: PlanConfig | None = None, *, classifier=N
             section = grasp_phase(world, store, trial, trial.pose_initial, category=context_category, seed=seed,
                                   **options)
             section["mode"] = "direct_context"
-            out = advance(base, "grasp")
-            out["grasp"] = section
-            out["timings"]["grasp"] = time.perf_counter() - t0
-            out["result"] = {"success": bool(section["success"]), "reason": section["reason"]}
+            out = finish_grasp_plan(base, section, time.perf_counter() - t0)
         out = advance(out, "plan")
         if out["result"]["success"]:
             t1 = time.perf_counter()
