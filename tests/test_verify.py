@@ -259,3 +259,35 @@ def test_cli_pipeline_slide_plan_of_the_food_box(tmp_env, tmp_path, capsys):
     assert status(r)["envelope"] == "pass"
     if json.loads(paths["slide"].read_text())["slide"]["waypoints"]:
         assert status(r)["slide.replay"] == "pass", check(r, "slide.replay")
+
+
+def test_thin_plate_slide_with_finger_gap_replays(tmp_path):
+    """A 2 mm plate pressed from above: the press depth (1 mm) is of the order of the fingers' start gap,
+    so the replay must add the recorded ``press_gap`` like the slide did (a failed slide replays too)."""
+    from pregrasp_cli.phases import slide as S
+
+    dims = (0.12, 0.08, 0.002)
+    trimesh.creation.box(dims).export(tmp_path / "plate.obj")
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    pose = matrix_to_pose(make_transform([0.6, -0.35, scene.table.height + dims[2] / 2]))
+    trial = make_trial(assets.load_object(tmp_path / "plate.obj", mass=0.1), scene,
+                       scene_path=constants.DEFAULT_SCENE, pose=pose)
+    T0 = make_transform(pose.position)
+    manip = Manipulation("m", "flat", "slide", ManipulationConstraints(),
+                         FinalRegion(((0.3, -0.45), (0.55, -0.45), (0.55, 0.15), (0.3, 0.15)), "robot", None),
+                         ("tripod",), "test")
+    with open_world(trial) as w, open_world(trial) as pw:
+        body = w.add_object(trial.obj.mesh, trial.obj.mass, T0)
+        joints = S.press_configuration(w, body, T0, trial.obj.mesh)
+        assert joints is not None
+        section = S.slide(w, pw, manip, trial.obj.mesh, trial.obj.mass, pose, joints, seed=0)
+    assert section["press_gap"] > 0 and len(section["waypoints"]) >= 2
+    plan = envelope(trial, "slide")
+    plan["result"] = {"success": section.pop("success"), "reason": section.pop("reason")}
+    plan["slide"] = section
+    rep = check(verify_plan(copy.deepcopy(plan), "plate.json"), "slide.replay")
+    assert rep["status"] == "pass", rep
+    assert rep["value"]["final_position_error"] < 1e-3 and rep["value"]["path_position_error"] < 1e-3
+    no_gap = copy.deepcopy(plan)
+    no_gap["slide"]["press_gap"] = 0.0  # the replay is sensitive to it: without the gap it drifts off
+    assert check(verify_plan(no_gap, "no_gap.json"), "slide.replay")["status"] == "fail"

@@ -156,11 +156,13 @@ def check_slide_replay(ctx: _Ctx) -> Check:
     times = [float(w["t"]) for w in wps]
     j0 = JointState.from_dict(wps[0]["joints"], file=src, where="slide.waypoints[0].joints").as_map()
     press = np.asarray(s["press_direction"], float)
+    gap = float(s.get("press_gap") or 0.0)  # the fingers' start distance, part of the commanded press depth
     obj = ctx.trial.obj
     with _world(ctx) as world:
         arm = set(world.arm_joint_names)
         hand = {n: v for n, v in j0.items() if n not in arm}
-        sim = sp.push(world, obj.mesh, obj.spec.mass, T0, palm, times, hand, press, friction=obj.spec.friction)
+        sim = sp.push(world, obj.mesh, obj.spec.mass, T0, palm, times, hand, press, friction=obj.spec.friction,
+                      gap=gap)
     errs = [_pose_error(T, _pose(w["object_pose"], f"slide.waypoints[{k}].object_pose", src))
             for k, (T, w) in enumerate(zip(sim["object_poses"], wps))]
     path_d = max(e[0] for e in errs)
