@@ -53,25 +53,30 @@ def envelope(trial, phase: str) -> dict:
     return plan
 
 
-@pytest.fixture(scope="module")
-def slide_plan(env):
-    """A real slide (phases.slide.slide: verified arm path + dynamic push) of the box into F."""
+def real_slide_plan(trial, pose, category: str) -> dict:
+    """A slide plan from a real phases.slide.slide (verified arm path + dynamic push) into a fixed F."""
     from pregrasp_cli.phases import slide as S
 
-    trial = env["trial"]
-    T0 = make_transform(env["pose"].position)
-    manip = Manipulation("m", "light_box", "slide", ManipulationConstraints(),
+    T0 = make_transform(pose.position)
+    manip = Manipulation("m", category, "slide", ManipulationConstraints(),
                          FinalRegion(((0.3, -0.45), (0.55, -0.45), (0.55, 0.15), (0.3, 0.15)), "robot", None),
                          ("tripod",), "test")
     with open_world(trial) as w, open_world(trial) as pw:
         body = w.add_object(trial.obj.mesh, trial.obj.mass, T0)
         joints = S.press_configuration(w, body, T0, trial.obj.mesh)
         assert joints is not None
-        section = S.slide(w, pw, manip, trial.obj.mesh, trial.obj.mass, env["pose"], joints, seed=0)
-    assert section.pop("success"), section["reason"]
+        section = S.slide(w, pw, manip, trial.obj.mesh, trial.obj.mass, pose, joints, seed=0)
     plan = envelope(trial, "slide")
+    plan["result"] = {"success": section.pop("success"), "reason": section.pop("reason")}
     plan["slide"] = section
-    plan["result"] = {"success": True, "reason": section.pop("reason")}
+    return plan
+
+
+@pytest.fixture(scope="module")
+def slide_plan(env):
+    """A real slide (phases.slide.slide: verified arm path + dynamic push) of the box into F."""
+    plan = real_slide_plan(env["trial"], env["pose"], "light_box")
+    assert plan["result"]["success"], plan["result"]["reason"]
     return plan
 
 
@@ -264,27 +269,14 @@ def test_cli_pipeline_slide_plan_of_the_food_box(tmp_env, tmp_path, capsys):
 def test_thin_plate_slide_with_finger_gap_replays(tmp_path):
     """A 2 mm plate pressed from above: the press depth (1 mm) is of the order of the fingers' start gap,
     so the replay must add the recorded ``press_gap`` like the slide did (a failed slide replays too)."""
-    from pregrasp_cli.phases import slide as S
-
     dims = (0.12, 0.08, 0.002)
     trimesh.creation.box(dims).export(tmp_path / "plate.obj")
     scene = assets.load_scene(constants.DEFAULT_SCENE)
     pose = matrix_to_pose(make_transform([0.6, -0.35, scene.table.height + dims[2] / 2]))
     trial = make_trial(assets.load_object(tmp_path / "plate.obj", mass=0.1), scene,
                        scene_path=constants.DEFAULT_SCENE, pose=pose)
-    T0 = make_transform(pose.position)
-    manip = Manipulation("m", "flat", "slide", ManipulationConstraints(),
-                         FinalRegion(((0.3, -0.45), (0.55, -0.45), (0.55, 0.15), (0.3, 0.15)), "robot", None),
-                         ("tripod",), "test")
-    with open_world(trial) as w, open_world(trial) as pw:
-        body = w.add_object(trial.obj.mesh, trial.obj.mass, T0)
-        joints = S.press_configuration(w, body, T0, trial.obj.mesh)
-        assert joints is not None
-        section = S.slide(w, pw, manip, trial.obj.mesh, trial.obj.mass, pose, joints, seed=0)
-    assert section["press_gap"] > 0 and len(section["waypoints"]) >= 2
-    plan = envelope(trial, "slide")
-    plan["result"] = {"success": section.pop("success"), "reason": section.pop("reason")}
-    plan["slide"] = section
+    plan = real_slide_plan(trial, pose, "flat")
+    assert plan["slide"]["press_gap"] > 0 and len(plan["slide"]["waypoints"]) >= 2
     rep = check(verify_plan(copy.deepcopy(plan), "plate.json"), "slide.replay")
     assert rep["status"] == "pass", rep
     assert rep["value"]["final_position_error"] < 1e-3 and rep["value"]["path_position_error"] < 1e-3

@@ -151,6 +151,17 @@ def slide_cmd(plan_path, output, db_path) -> None:
 # --------------------------------------------------------------------------------------------
 
 
+def _finish_grasp(out, output, summary: str) -> None:
+    """Write the grasp plan, say how it went on stderr, and exit 3 when no grasp was found."""
+    from pregrasp_cli.errors import NoFeasiblePlan
+    from pregrasp_cli.planio import write_plan
+
+    write_plan(out, output)
+    get_console().print(f"{summary}; {out['timings']['grasp']:.2f} s")
+    if not out["result"]["success"]:
+        raise NoFeasiblePlan(out["result"]["reason"], file=None if output == "-" else output)
+
+
 def _mesh_grasp_plan(mesh_path, scene_path, seed):
     """The trial and a fresh grasp plan for a mesh given on the command line (``--direct``, ``--strategy``)."""
     from pregrasp_cli import assets, constants
@@ -183,11 +194,10 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
                   strategy) -> None:
     """Final grasp with G_F after a slide (writes phase `grasp`); --direct: the context-free baseline."""
     from pregrasp_cli import assets
-    from pregrasp_cli.errors import NoFeasiblePlan
     from pregrasp_cli.phases.context import open_world, trial_from_plan
     from pregrasp_cli.phases.grasp import direct_plan, grasp_plan
     from pregrasp_cli.phases.poses import parse_pose
-    from pregrasp_cli.planio import read_plan, write_plan
+    from pregrasp_cli.planio import read_plan
     from pregrasp_cli.store import TemplateStore
 
     source = "<stdin>" if plan_path == "-" else plan_path
@@ -210,12 +220,7 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
             object_pose = Pose.from_dict((plan.get("slide") or {}).get("object_pose_final"), file=source,
                                          where="slide.object_pose_final")
         out = strategy_plan(plan, trial.obj, object_pose, spec, strategy, table_height=trial.scene.table.height)
-        write_plan(out, output)
-        g = out["grasp"]
-        get_console().print(f"grasp (strategy {strategy}, {spec.name}): {g['reason']}; "
-                            f"{out['timings']['grasp']:.2f} s")
-        if not out["result"]["success"]:
-            raise NoFeasiblePlan(out["result"]["reason"], file=None if output == "-" else output)
+        _finish_grasp(out, output, f"grasp (strategy {strategy}, {spec.name}): {out['grasp']['reason']}")
         return
     if not direct:
         if pose is not None:
@@ -239,9 +244,6 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
         with TemplateStore.open(db_path) as store, open_world(trial) as world:
             out = direct_plan(plan, world, store, trial, object_pose,
                               seed=int(plan.get("seed", 0) if seed is None else seed), time_cap=time_cap)
-    write_plan(out, output)
     g = out["grasp"]
-    get_console().print(f"grasp ({g['mode']}): {g['reason']}; type {g.get('grasp_type')}, "
-                        f"{sum(t['samples'] for t in g['tried'])} samples, {out['timings']['grasp']:.2f} s")
-    if not out["result"]["success"]:
-        raise NoFeasiblePlan(out["result"]["reason"], file=None if output == "-" else output)
+    _finish_grasp(out, output, f"grasp ({g['mode']}): {g['reason']}; type {g.get('grasp_type')}, "
+                               f"{sum(t['samples'] for t in g['tried'])} samples")

@@ -24,7 +24,6 @@ import trimesh
 from pregrasp_cli import constants
 from pregrasp_cli.geometry import invert, project_to_surface, transform_points
 from pregrasp_cli.model import Contact, FingerSpec, JointState
-from pregrasp_cli.sim.ik import arm_ik
 
 #: Tips whose advance along the approach axis is within this of the most advanced tip are "active".
 ACTIVE_BAND = 0.015  # m
@@ -72,8 +71,8 @@ def min_distance(world, body: int, radius: float) -> float:
 
 def place_hand(world, T_world_palm: np.ndarray, seed: JointState, rng_seed: int):
     """Arm IK for the palm link (hand joints as set); the robot is left at the answer on success."""
-    return arm_ik(world, world.hand.palm_link, T_world_palm, seed=seed, max_tries=IK_TRIES, rng=rng_seed, apply=True,
-                  fail_fast=True)
+    return world.arm_ik(world.hand.palm_link, T_world_palm, seed=seed, max_tries=IK_TRIES, rng=rng_seed, apply=True,
+                        fail_fast=True)
 
 
 def approach(world, body: int, T_start: np.ndarray, arm_start: JointState, direction, max_travel: float,

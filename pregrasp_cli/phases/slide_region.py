@@ -127,14 +127,7 @@ def distance(polygon, point) -> float:
         return float("inf")
     if inside(poly, point):
         return 0.0
-    p = np.asarray(point, float)[:2]
-    best = np.inf
-    for i in range(len(poly)):
-        a, b = poly[i - 1], poly[i]
-        ab = b - a
-        t = np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-18), 0.0, 1.0)
-        best = min(best, float(np.linalg.norm(p - (a + t * ab))))
-    return best
+    return edge_distance(poly, point)
 
 
 def sample_inside(polygon, rng: np.random.Generator, margin: float = 0.0) -> np.ndarray:
@@ -148,16 +141,23 @@ def sample_inside(polygon, rng: np.random.Generator, margin: float = 0.0) -> np.
     return poly.mean(axis=0)
 
 
-def edge_distance(poly, q) -> float:
-    """Distance (m) of the (2,) point ``q`` to the nearest edge of the (k, 2) polygon."""
-    poly, q = np.asarray(poly, float).reshape(-1, 2), np.asarray(q, float)[:2]
-    out = np.inf
+def _nearest_on_boundary(poly: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, float]:
+    """The point of the (k, 2) polygon's boundary nearest to ``q`` (2,), and its distance (m)."""
+    best, out = np.inf, q.copy()
     for i in range(len(poly)):
         a, b = poly[i - 1], poly[i]
         ab = b - a
         t = np.clip(np.dot(q - a, ab) / max(np.dot(ab, ab), 1e-18), 0.0, 1.0)
-        out = min(out, float(np.linalg.norm(q - (a + t * ab))))
-    return out
+        c = a + t * ab
+        d = float(np.linalg.norm(q - c))
+        if d < best:
+            best, out = d, c
+    return out, best
+
+
+def edge_distance(poly, q) -> float:
+    """Distance (m) of the (2,) point ``q`` to the nearest edge of the (k, 2) polygon."""
+    return _nearest_on_boundary(np.asarray(poly, float).reshape(-1, 2), np.asarray(q, float)[:2])[1]
 
 
 def pose_checks(region: dict, T_world_object: np.ndarray, mesh) -> dict:
@@ -198,16 +198,7 @@ def nearest_point(polygon, point) -> np.ndarray:
     p = np.asarray(point, float)[:2]
     if len(poly) < 3 or inside(poly, p):
         return p.copy()
-    best, out = np.inf, p.copy()
-    for i in range(len(poly)):
-        a, b = poly[i - 1], poly[i]
-        ab = b - a
-        t = np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-18), 0.0, 1.0)
-        q = a + t * ab
-        d = float(np.linalg.norm(p - q))
-        if d < best:
-            best, out = d, q
-    return out
+    return _nearest_on_boundary(poly, p)[0]
 
 
 def support_reach(vertices_world, centroid, direction, band: float = SUPPORT_BAND) -> float:

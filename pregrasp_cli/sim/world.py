@@ -350,10 +350,10 @@ class World(DynamicsMixin, CollisionMixin):
 
     def arm_ik(self, link: str, target, *, seed: JointState | None = None, max_tries: int = 5,
                rng: np.random.Generator | int | None = None, collision_free: bool = False,
-               apply: bool = False) -> IKResult:
+               apply: bool = False, fail_fast: bool = False) -> IKResult:
         """Arm joints that put ``link`` at ``target`` ((4, 4), Pose or (position, quat)); see ``ik.arm_ik``."""
         return arm_ik(self, link, as_matrix(target), seed=seed, max_tries=max_tries, rng=rng,
-                      collision_free=collision_free, apply=apply)
+                      collision_free=collision_free, apply=apply, fail_fast=fail_fast)
 
     def finger_ik(self, finger: FingerSpec, target_point, *, iterations: int = 30,
                   apply: bool = False) -> tuple[JointState, float]:
