@@ -174,16 +174,54 @@ class TemplateStore:
                 )
         _metadata.create_all(conn)
         _upsert_meta(conn, "schema_version", str(SCHEMA_VERSION))  # older versions: nothing to migrate yet
-        if seed and conn.execute(select(meta_table.c.value).where(meta_table.c.key == "seeded")).first() is None:
-            bundled = constants.BUNDLED_TEMPLATES
-            if not bundled.is_dir():
-                raise TemplateError(
-                    "the shipped templates are missing; import templates with `pregrasp templates import`",
-                    file=str(bundled),
-                )
-            entries = validate_paths([bundled])
-            self._write_entries(conn, entries)
-            _upsert_meta(conn, "seeded", str(bundled))
+        if seed:
+            self._seed_in(conn)
+
+    def _seed_in(self, conn: Connection) -> None:
+        """Import the shipped templates into a database that never had them, and bring a seeded
+        database up to date when the shipped templates changed (a new pregrasp release).
+
+        An entry is refreshed when it is missing, or when it still holds what was shipped before
+        (meta ``shipped:<kind>/<name>`` = its hash then; for databases seeded before those records
+        existed, an entry whose source is a file of the shipped folder). An entry the user changed
+        or imported from elsewhere is kept. Costs one hash over the shipped files per open.
+        """
+        bundled = constants.BUNDLED_TEMPLATES
+        meta = {r.key: r.value for r in conn.execute(select(meta_table.c.key, meta_table.c.value))}
+        if "seeded" in meta and not bundled.is_dir():
+            return
+        if not bundled.is_dir():
+            raise TemplateError(
+                "the shipped templates are missing; import templates with `pregrasp templates import`",
+                file=str(bundled),
+            )
+        digest = _files_digest(bundled)
+        if meta.get("shipped_digest") == digest:
+            return
+        entries = validate_paths([bundled])
+        if "seeded" in meta:
+            rows = {(r.kind, r.name): (r.content_hash, r.source) for r in conn.execute(
+                select(entries_table.c.kind, entries_table.c.name, entries_table.c.content_hash,
+                       entries_table.c.source))}
+            root = str(bundled)
+
+            def shipped_before(entry: Entry) -> bool:
+                current = rows.get(entry.key)
+                if current is None:
+                    return True
+                recorded = meta.get(f"shipped:{entry.kind}/{entry.name}")
+                if recorded is not None:
+                    return current[0] == recorded
+                return str(current[1]).startswith(root)
+
+            entries_to_write = [e for e in entries if shipped_before(e)]
+        else:
+            entries_to_write = entries
+        self._write_entries(conn, entries_to_write)
+        for e in entries:
+            _upsert_meta(conn, f"shipped:{e.kind}/{e.name}", e.content_hash)
+        _upsert_meta(conn, "seeded", str(bundled))
+        _upsert_meta(conn, "shipped_digest", digest)
 
     def close(self) -> None:
         self._engine.dispose()
@@ -386,6 +424,17 @@ class TemplateStore:
             kinds = out.setdefault(entry.category, {})
             kinds[entry.kind] = kinds.get(entry.kind, 0) + 1
         return out
+
+
+def _files_digest(folder: Path) -> str:
+    """sha256 over the relative paths and bytes of the YAML files under ``folder`` (sorted)."""
+    h = hashlib.sha256()
+    for path in sorted(folder.rglob("*.yaml")):
+        h.update(path.relative_to(folder).as_posix().encode())
+        h.update(b"\0")
+        h.update(path.read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()
 
 
 def _upsert_meta(conn: Connection, key: str, value: str) -> None:

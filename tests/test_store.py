@@ -141,6 +141,9 @@ def test_dangling_reference_and_grasp_kind_alias(tmp_path, shipped):
     (tmp_path / "g.yaml").write_text(g.replace("grasp_kind: precision", "grasp_kind: gentle"))
     with pytest.raises(TemplateError, match=r"grasp_type edge_pinch: grasp_kind: must be power"):
         load_entry_file(tmp_path / "g.yaml")
+    (tmp_path / "h.yaml").write_text(g.replace("hand_approach: fingers", "hand_approach: wrist"))
+    with pytest.raises(TemplateError, match=r"grasp_type edge_pinch: hand_approach: must be palm or fingers"):
+        load_entry_file(tmp_path / "h.yaml")
 
 
 def test_category_must_live_in_its_folder(tmp_path):
@@ -254,3 +257,43 @@ def test_two_processes_importing_at_once_lose_nothing(store, tmp_path):
     names = {e.name for e in store.example_objects("light_box")}
     assert {f"ex_{t}{i:02d}" for t in "ab" for i in range(n)} <= names
     assert len(store.content_hashes()) == 49 + 2 * n
+
+
+def test_a_seeded_database_follows_changed_shipped_templates_but_keeps_user_edits(tmp_path, monkeypatch):
+    import shutil
+
+    shipped = tmp_path / "shipped"
+    shutil.copytree(TEMPLATES, shipped)
+    monkeypatch.setattr(constants, "BUNDLED_TEMPLATES", shipped)
+    db = tmp_path / "user.sqlite"
+    with TemplateStore.open(db, seed=True) as s:
+        assert len(s.content_hashes()) == 49
+    # the user edits one shipped entry (imported from their own folder)
+    mine = tmp_path / "mine" / "edge_pinch.yaml"
+    mine.parent.mkdir()
+    mine.write_text((shipped / "flat/edge_pinch.yaml").read_text().replace("description: '", "description: 'MINE "))
+    with TemplateStore.open(db, seed=True) as s:
+        s.import_paths([mine])
+    # a new release changes two shipped entries
+    for rel in ("flat/edge_pinch.yaml", "flat/lateral_pinch.yaml"):
+        path = shipped / rel
+        path.write_text(path.read_text().replace("description: '", "description: 'NEW "))
+    with TemplateStore.open(db, seed=True) as s:
+        assert s.get("grasp_type", "lateral_pinch").description.startswith("NEW ")
+        assert s.get("grasp_type", "edge_pinch").description.startswith("MINE ")
+        assert len(s.content_hashes()) == 49
+    # a database seeded before the shipped records existed: entries imported from the shipped folder follow
+    with sqlite3.connect(db) as conn:
+        conn.execute("DELETE FROM meta WHERE key LIKE 'shipped%'")
+    path = shipped / "flat/lateral_pinch.yaml"
+    path.write_text(path.read_text().replace("description: 'NEW ", "description: 'NEWER "))
+    with TemplateStore.open(db, seed=True) as s:
+        assert s.get("grasp_type", "lateral_pinch").description.startswith("NEWER ")
+        assert s.get("grasp_type", "edge_pinch").description.startswith("MINE ")
+    # without changes, opening writes nothing
+    with sqlite3.connect(db) as conn:
+        before = conn.execute("SELECT kind, name, created FROM entries ORDER BY kind, name").fetchall()
+    with TemplateStore.open(db, seed=True):
+        pass
+    with sqlite3.connect(db) as conn:
+        assert conn.execute("SELECT kind, name, created FROM entries ORDER BY kind, name").fetchall() == before
