@@ -1,11 +1,11 @@
 """Benchmark of phase 4: per-object successes and the median grasp time per trial.
 
 Objects are placed directly at poses inside their final regions (default scene, near edge at
-x = 0.15 m): flat objects overhanging the edge by about a third (flat_slide_to_edge), heavy boxes
+x = 0.25 m): flat objects overhanging the edge by about a third (flat_slide_to_edge), heavy boxes
 overhanging it by 15-35% (heavy_box_slide_to_edge), light boxes and cylinders in the reach
 regions. ``--direct`` runs the context-free baseline on the flat objects in the middle of the table.
 
-    python benchmarks/bench_grasp.py [--max-level N] [--direct] [--time-cap S] [--only NAME]
+    python benchmarks/bench_grasp.py [--max-level N] [--direct] [--time-cap S] [--only NAME] [--scene S]
 """
 
 from __future__ import annotations
@@ -23,19 +23,23 @@ from pregrasp_cli.phases.context import make_trial, open_world
 from pregrasp_cli.phases.grasp import direct_grasp, grasp_phase
 from pregrasp_cli.store import TemplateStore
 
-EDGE = 0.15  # near table edge (x) of scenes/table.yaml
 #: object -> (category, overhang fraction or None, [(x, y, yaw)]); with an overhang, x is replaced so that
 #: that fraction of the object's x extent lies beyond the near edge.
 POSES = {
     "cd": ("flat", 0.35, [(0.0, -0.2, 0.0), (0.0, -0.3, 0.5), (0.0, -0.05, 0.0)]),
     "ruler": ("flat", 0.35, [(0.0, -0.2, 1.5708), (0.0, -0.1, 1.4), (0.0, -0.3, 1.7)]),
-    "stapler": ("light_box", None, [(0.4, -0.2, 0.0), (0.45, -0.1, 0.8), (0.35, -0.3, -0.4)]),
-    "baseball_bat": ("light_box", None, [(0.45, -0.2, 1.5708), (0.4, -0.1, 1.3), (0.5, -0.25, 1.8)]),
+    "stapler": ("light_box", None, [(0.50, -0.2, 0.0), (0.55, -0.1, 0.8), (0.45, -0.3, -0.4)]),
+    "baseball_bat": ("light_box", None, [(0.55, -0.2, 1.5708), (0.50, -0.1, 1.3), (0.60, -0.25, 1.8)]),
     "dictionary": ("heavy_box", 0.25, [(0.0, -0.1, 0.0), (0.0, -0.2, 0.0), (0.0, -0.3, 0.1)]),
     "food_box": ("heavy_box", 0.25, [(0.0, -0.2, 1.5708), (0.0, -0.1, 1.5708), (0.0, -0.3, 1.4)]),
-    "cookie_tin": ("cylinder", None, [(0.45, -0.2, 0.0), (0.4, -0.1, 0.0), (0.5, -0.3, 0.0)]),
-    "water_jug": ("cylinder", None, [(0.45, -0.1, 0.0), (0.4, -0.2, 0.5), (0.5, -0.3, -0.3)]),
+    "cookie_tin": ("cylinder", None, [(0.55, -0.2, 0.0), (0.50, -0.1, 0.0), (0.60, -0.3, 0.0)]),
+    "water_jug": ("cylinder", None, [(0.55, -0.1, 0.0), (0.50, -0.2, 0.5), (0.60, -0.3, -0.3)]),
 }
+
+
+def near_edge(scene) -> float:
+    """x (m, world) of the table's near edge."""
+    return float(scene.table.center[0] - scene.table.size[0] / 2)
 
 
 def place(obj, scene, x, y, yaw, overhang):
@@ -46,7 +50,7 @@ def place(obj, scene, x, y, yaw, overhang):
     T_box, dims = resting_box(pose_to_matrix(pose), obj.mesh.vertices)
     lo = T_box[:3, 3] - 0.5 * abs(T_box[:3, :3]) @ dims
     hi = T_box[:3, 3] + 0.5 * abs(T_box[:3, :3]) @ dims
-    shift = EDGE - overhang * (hi[0] - lo[0]) - lo[0]
+    shift = near_edge(scene) - overhang * (hi[0] - lo[0]) - lo[0]
     return assets.object_pose_on_table(obj, scene, x + shift, y, yaw)
 
 
@@ -56,8 +60,10 @@ def main(argv=None) -> int:
     ap.add_argument("--direct", action="store_true", help="direct baseline on flat objects mid-table")
     ap.add_argument("--time-cap", type=float, default=20.0)
     ap.add_argument("--only", default=None)
+    ap.add_argument("--scene", type=Path, default=constants.DEFAULT_SCENE)
+    ap.add_argument("-v", "--verbose", action="store_true", help="each grasp type's reasons")
     args = ap.parse_args(argv)
-    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    scene = assets.load_scene(args.scene)
     times, ok, n = [], 0, 0
     # a fresh database seeded from templates/ (the user's database keeps whatever it was seeded with)
     with tempfile.TemporaryDirectory() as tmp, TemplateStore.open(Path(tmp) / "bench.sqlite", seed=True) as store:
@@ -83,6 +89,8 @@ def main(argv=None) -> int:
                     x0, y0 = pose.position[:2]
                     print(f"{name:13s} ({x0:.3f},{y0:.3f},{yaw:.2f}) {dt:7.2f} s success={sec['success']} "
                           f"type={sec.get('grasp_type')} {sec['reason'][:80]}", file=sys.stderr)
+                    for entry in sec["tried"] if args.verbose else ():
+                        print(f"    {entry['grasp_type']}: {entry['reason']}", file=sys.stderr)
             ok += wins
             print(f"  {name}: {wins}/{len(poses) if not args.direct else 1}", file=sys.stderr)
     print(f"trials {n}, successes {ok}, median grasp time {statistics.median(times):.2f} s", file=sys.stderr)

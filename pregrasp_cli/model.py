@@ -341,7 +341,9 @@ class GraspType(Record):
 
     ``closing`` is the finger trajectory: fingers move linearly from ``joints_open`` towards
     ``joints_closed`` and each stops at contact. ``approach`` is the approach direction of the
-    palm in the object's canonical frame.
+    palm in the object's canonical frame. ``hand_approach`` says which hand axis moves along it:
+    ``palm`` (the palm normal, as in a wrap or a pinch from above) or ``fingers`` (the hand slides
+    in along its extended fingers, as under the overhang of a flat object at the table edge).
     """
 
     name: str
@@ -356,9 +358,11 @@ class GraspType(Record):
     final_regions: tuple[str, ...] = ()
     source: str = ""
     description: str = ""
+    hand_approach: str = "palm"
 
     def __post_init__(self) -> None:
         _check(self.grasp_kind in ("power", "precision", "intermediate"), "grasp_kind", "must be power, precision or intermediate")
+        _check(self.hand_approach in ("palm", "fingers"), "hand_approach", "must be palm or fingers")
         object.__setattr__(self, "approach", _unit(self.approach, "approach"))
 
 

@@ -13,31 +13,37 @@ table:
   size: [1.0, 1.6, 0.05]
   # Top at 0.72 m, an ordinary table height.
   height: 0.72
-  # The front edge is at x = 0.15 m, just clear of the pedestal under the arm base (the iiwa's
-  # base plate is about 0.2 m across); centred laterally on the placement region (y = -0.2).
-  center: [0.65, -0.2]
+  # The front edge is at x = 0.25 m from the arm's base axis. The hand is mounted with the back of
+  # the palm on the flange, so a palm-down or palm-forward hand needs the wrist above or behind it:
+  # measured by arm IK (hand 6 cm above the top, 8 seeds), palm-down poses are reachable between
+  # about 0.3 and 0.75 m from the base axis, and at the near edge along y from -0.7 to +0.4 m only
+  # with the edge at 0.25 m or more (at 0.15 m, only beyond |y| = 0.4 m). Centred laterally on the
+  # placement region (y = -0.2).
+  center: [0.75, -0.2]
 
 robot:
   # The 7-DoF arm from pybullet_data (Part C item 1); "pybullet_data:" is resolved by the loader.
   arm: pybullet_data:kuka_iiwa/model.urdf
   # The Shadow-like hand (brief: hands five-finger and three-digit).
   hand: five-finger
-  # The base stands on a pedestal whose top is level with the table top (z = 0.72 m), at the world
-  # origin. The kuka plays the humanoid's right arm: its shoulder is taken to be 0.2 m to the right
-  # of the (absent) robot centre at y = +0.2 m, so "0.4 m right of the robot centre" puts the
+  # The base stands on a pedestal 0.18 m above the table top (z = 0.90 m), at the world origin: the
+  # shoulder is then 0.54 m above the top, as a standing humanoid's, and the hand reaches down to the
+  # near edge (with the base level with the top, palm-down poses within 0.35 m of the base axis were
+  # out of reach). The kuka plays the humanoid's right arm: its shoulder is taken to be 0.2 m to the
+  # right of the (absent) robot centre at y = +0.2 m, so "0.4 m right of the robot centre" puts the
   # region centre at y = -0.2 m relative to this base. The identity rotation faces the arm along +x.
   base_pose:
     frame_id: world
-    position: [0.0, 0.0, 0.72]
+    position: [0.0, 0.0, 0.90]
     quat_xyzw: [0.0, 0.0, 0.0, 1.0]
   shoulder_link: lbr_iiwa_link_2
   flange_link: lbr_iiwa_link_7
 
 placement:
-  # 0.6 m deep (x from 0.2 to 0.8 m) and 1.2 m wide (y from -0.8 to +0.4 m) in front of the robot.
-  # About 79% of the region lies within 0.8 m (the iiwa R800's reach) of the base axis, so the
-  # "redraw" rule rejects roughly one draw in five, as in the paper's setting.
-  center: [0.5, -0.2]
+  # 0.6 m deep (x from 0.3 to 0.9 m, starting 5 cm behind the near edge) and 1.2 m wide (y from -0.8
+  # to +0.4 m) in front of the robot. Poses the arm cannot reach (the planner's IK test) are redrawn,
+  # as in the paper's setting; the far part of the region is mostly beyond the iiwa R800's reach.
+  center: [0.6, -0.2]
   size: [0.6, 1.2]
   # 18 poses per object (the tables' "out of 36" per category and "out of 144" in total; A10).
   count: 18

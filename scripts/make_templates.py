@@ -177,13 +177,12 @@ def build() -> list[tuple[str, object]]:
     ]
     flat_manip = Manipulation(
         "flat_slide_to_edge", "flat", "slide", slide,
-        FinalRegion(rect(0.08, 0.24, -0.75, 0.55), "robot", (0.3, 0.45)),
+        FinalRegion(rect(0.18, 0.34, -0.75, 0.55), "robot", (0.3, 0.45)),
         ("edge_pinch", "prismatic_2_finger_pinch", "lateral_pinch"), SOURCE,
         "Slide the flat object to the table's near edge until 30-45% of its extent across the edge sticks out: "
         "enough to pinch the overhang, little enough that its centre of mass stays over the table. The "
-        "polygon straddles the near edge along both sides of the robot (the arm cannot press on the table "
-        "within about 0.4 m of its base, so objects on its left go to the left part); the slide phase clips it "
-        "to the table and the arm's reach.")
+        "polygon straddles the near edge (x = 0.25 m in the default scene) along both sides of the robot; the "
+        "slide phase clips it to the table and the arm's reach.")
     add(("category", Category("flat", "O0 flat shapes (cards, keys, CDs, rulers): too thin to grasp on the table; "
                               "slid to the table edge first. " + FRAME_NOTE,
                               tuple(p.name for p in flat_pre), (flat_manip.name,))))
@@ -230,7 +229,7 @@ def build() -> list[tuple[str, object]]:
     ]
     lb_manip = Manipulation(
         "light_box_slide_to_reach", "light_box", "slide", slide,
-        FinalRegion(rect(0.30, 0.55, -0.45, 0.15)),
+        FinalRegion(rect(0.40, 0.65, -0.45, 0.15)),
         ("tripod", "prismatic_2_finger_pinch", "prismatic_3_finger_pinch", "medium_wrap", "small_diameter_wrap"),
         SOURCE,
         "Slide the box into the comfortable part of the workspace, 15-40 cm in from the near edge and right "
@@ -284,13 +283,13 @@ def build() -> list[tuple[str, object]]:
     ]
     hb_body = Manipulation(
         "heavy_box_slide_to_body", "heavy_box", "slide", slide,
-        FinalRegion(rect(0.25, 0.45, -0.35, 0.15)),
+        FinalRegion(rect(0.35, 0.55, -0.35, 0.15)),
         ("medium_wrap", "bimanual_side_squeeze"), SOURCE,
         "Slide the heavy box close to the robot and in front of its centre, where a power or two-handed "
         "lift has the shortest lever arm.")
     hb_edge = Manipulation(
         "heavy_box_slide_to_edge", "heavy_box", "slide", slide,
-        FinalRegion(rect(0.08, 0.28, -0.45, 0.15), "robot", (0.15, 0.35)),
+        FinalRegion(rect(0.18, 0.38, -0.45, 0.15), "robot", (0.15, 0.35)),
         ("bimanual_underside_lift", "medium_wrap"), SOURCE,
         "Slide the heavy box to the near edge until 15-35% of it overhangs, so that fingers and thumb get "
         "under it for an underside lift or a wrap over the edge.")
@@ -343,7 +342,7 @@ def build() -> list[tuple[str, object]]:
     ]
     cy_manip = Manipulation(
         "cylinder_slide_to_reach", "cylinder", "slide", slide,
-        FinalRegion(rect(0.30, 0.55, -0.45, 0.10)),
+        FinalRegion(rect(0.40, 0.65, -0.45, 0.10)),
         ("large_diameter_wrap", "medium_wrap", "small_diameter_wrap", "power_sphere", "precision_sphere"), SOURCE,
         "Slide the upright cylinder into the comfortable workspace where the hand can wrap it from the side "
         "facing the robot or take it from above.")
@@ -356,9 +355,10 @@ def build() -> list[tuple[str, object]]:
     return out
 
 
-def grasp(name, category, taxonomy, kind, open_, closed, approach, regions, description, bimanual=False):
+def grasp(name, category, taxonomy, kind, open_, closed, approach, regions, description, bimanual=False,
+          hand_approach="palm"):
     return GraspType(name, category, taxonomy, kind, HAND, open_, closed, tuple(approach), bimanual,
-                     tuple(regions), SOURCE, description)
+                     tuple(regions), SOURCE, description, hand_approach)
 
 
 def grasp_types() -> list[GraspType]:
@@ -433,12 +433,12 @@ def grasp_types() -> list[GraspType]:
         grasp("edge_pinch", "flat", f"{FEIX}: Parallel Extension, taken at the table edge (pre-grasp sliding, "
               "Kappler et al.)", "precision",
               hand(ff=(0.0, 0.3, 0.0), mf=(0.0, 0.3, 0.0), rf=(0.0, 0.3, 0.0), lf=(0.1, 0.0, 0.3, 0.0),
-                   th=(0.6, 1.2, 0.0, -0.2, 0.0)),
-              hand(ff=(0.0, 0.5, 0.0), mf=(0.0, 0.5, 0.0), rf=(0.0, 0.5, 0.0), lf=(0.1, 0.0, 0.5, 0.0),
-                   th=(0.6, 1.2, 0.0, 0.3, 0.2)),
+                   th=(0.0, 1.2, 0.0, 0.0, 0.0)),
+              hand(ff=(0.0, 1.0, 0.4), mf=(0.0, 1.0, 0.4), rf=(0.0, 1.0, 0.4), lf=(0.1, 0.0, 1.0, 0.4),
+                   th=(0.6, 1.2, 0.2, 0.5, 0.8)),
               (-1.0, 0.0, 0.0), ["flat_slide_to_edge"],
-              "Extended fingers on top of the overhang, thumb under it: the only lift for objects too thin to "
-              "pinch on the table. Lifts: flat."),
+              "Extended fingers on top of the overhang, thumb swinging in under it from beside the edge: "
+              "the only lift for objects too thin to pinch on the table. Lifts: flat.", hand_approach="fingers"),
         grasp("bimanual_side_squeeze", "heavy_box", "bimanual; outside the single-hand taxonomies of "
               f"{FEIX} and {CUTKOSKY} (method.md Part C item 10)", "power",
               hand(ff=(0.0, 0.1, 0.05), mf=(0.0, 0.1, 0.05), rf=(0.0, 0.1, 0.05), lf=(0.0, 0.0, 0.1, 0.05),

@@ -287,7 +287,9 @@ def test_default_scene_reproduces_a10():
     assert pl.center[0] > scene.robot.base_pose.position[0]
     assert scene.friction.hand_object == 1.0 and scene.friction.object_table == 0.3
     assert 0.7 <= scene.table.height <= 0.75
-    assert scene.robot.base_pose.position[2] == pytest.approx(scene.table.height)
+    # the base stands on a pedestal above the top (the shoulder 0.54 m above it) and 0.25 m behind the near edge
+    assert scene.robot.base_pose.position[2] == pytest.approx(scene.table.height + 0.18)
+    assert scene.table.center[0] - scene.table.size[0] / 2 == pytest.approx(0.25)
 
 
 def test_default_scene_region_mostly_within_reach():

@@ -29,11 +29,11 @@ def trial():
 
 
 def test_feasible_types_follow_final_region_and_preshape(store):
-    names, how = feasible_grasp_types(store, "flat", None, (0.15, -0.2))
+    names, how = feasible_grasp_types(store, "flat", None, (0.25, -0.2))
     assert set(names) == {"edge_pinch", "prismatic_2_finger_pinch", "lateral_pinch"}
     assert "flat_slide_to_edge" in how
     pre = store.preshapes("flat")[0]
-    names_p, _ = feasible_grasp_types(store, "flat", pre.name, (0.15, -0.2))
+    names_p, _ = feasible_grasp_types(store, "flat", pre.name, (0.25, -0.2))
     assert set(names_p) <= set(pre.grasp_types) and set(names_p) <= set(names)
     far, how_far = feasible_grasp_types(store, "heavy_box", None, (0.9, 0.9))
     assert "no final region" in how_far and "medium_wrap" in far
@@ -47,7 +47,7 @@ def test_sample_levels_refine_nearest_first():
 
 
 def test_grasp_frame_puts_the_object_between_thumb_and_fingers(store, trial):
-    from pregrasp_cli.phases.grasp_sampling import grasp_frame
+    from pregrasp_cli.phases.grasp_frame import grasp_frame
 
     world = open_world(trial)
     try:
@@ -300,3 +300,86 @@ def test_smooth_lift_profile_starts_and_ends_at_rest():
     smooth = np.array([lift_profile(x, "smooth") for x in a])
     assert smooth[1] < 1e-4 and 1 - smooth[-2] < 1e-4  # zero velocity at both ends
     assert lift_profile(0.01, "linear") == pytest.approx(0.01) and lift_profile(2.0, "smooth") == 1.0
+
+
+def _edge_sampler(store, name, x, y, yaw, overhang):
+    """A GraspSampler on ``name`` placed so that ``overhang`` of its x extent sticks out over the near edge."""
+    import sys
+
+    from pregrasp_cli.phases.grasp import _setup
+    from pregrasp_cli.phases.grasp_sampling import GraspSampler
+    from pregrasp_cli.phases.poses import arm_ready
+
+    sys.path.insert(0, str(constants.REPO_ROOT / "benchmarks"))
+    from bench_grasp import place
+
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    t = make_trial(assets.load_object(constants.BUNDLED_OBJECTS / f"{name}.obj"), scene)
+    world = open_world(t)
+    pose = place(t.obj, scene, x, y, yaw, overhang) if overhang else assets.object_pose_on_table(t.obj, scene, x, y, yaw)
+    body = _setup(world, t, pose)
+    s = GraspSampler(world, body, pose, t.obj.mesh.vertices, t.obj.mesh.center_mass, 1.0, arm_ready(world),
+                     mesh=t.obj.mesh)
+    return world, s
+
+
+def test_fingers_frame_points_the_fingers_along_the_approach(store, trial):
+    from pregrasp_cli.phases.grasp_frame import _tips_in_palm, grasp_frame
+
+    grasp = store.grasp_types(["edge_pinch"])[0]
+    assert grasp.hand_approach == "fingers"
+    world = open_world(trial)
+    try:
+        fr = grasp_frame(world, grasp)
+        closed = _tips_in_palm(world, grasp.joints_closed)
+        opened = _tips_in_palm(world, grasp.joints_open)
+    finally:
+        world.close()
+    assert np.allclose(fr.approach, world.hand.finger_axis) and abs(fr.closing @ fr.approach) < 1e-9
+    # closing runs from the thumb (below the object) to the finger pads (above it), across the palm normal
+    assert abs(abs(fr.closing @ np.asarray(world.hand.approach_axis)) - 1.0) < 1e-9
+    pads = np.mean([opened[k] for k in ("ff", "mf", "rf", "lf")], axis=0)
+    assert (closed["th"] - fr.centre) @ fr.closing < 0 < (pads - fr.centre) @ fr.closing
+    assert fr.reach > 0.05  # the open fingertips reach well beyond the thumb
+
+
+def test_an_object_over_the_edge_is_approached_from_the_overhang(store):
+    world, s = _edge_sampler(store, "cd", 0.0, -0.2, 0.0, 0.35)
+    try:
+        pinch = store.grasp_types(["edge_pinch"])[0]
+        wrap = store.grasp_types(["medium_wrap"])[0]
+        assert np.allclose(s.edge_normal, (-1.0, 0.0, 0.0))
+        first = s.approaches(wrap)
+        assert np.allclose(first[0], (1.0, 0.0, 0.0)) and {tuple(np.round(v[:2], 6)) for v in first[1:3]} == {
+            (0.0, 1.0), (0.0, -1.0)}
+        assert all(np.allclose(c, (0.0, 0.0, 1.0)) for _, c in s.directions(pinch))  # thumb below, fingers on top
+    finally:
+        world.close()
+    world, s = _edge_sampler(store, "cd", 0.6, -0.2, 0.0, None)
+    try:
+        assert s.edge_normal is None
+        assert np.allclose(s.approaches(wrap)[0], s.approach_world(wrap))
+    finally:
+        world.close()
+
+
+def test_edge_pinch_closes_the_thumb_under_the_overhang_and_the_fingers_on_top(store):
+    from pregrasp_cli import constants as C
+    from pregrasp_cli.sim import silence_stdout
+
+    world, s = _edge_sampler(store, "cd", 0.0, -0.2, 0.0, 0.35)
+    try:
+        pinch = store.grasp_types(["edge_pinch"])[0]
+        k = next(i for i, (d, _) in enumerate(s.directions(pinch)) if d[1] > 0.9)  # along the edge, from the right
+        with silence_stdout():
+            sample = s.adapt(pinch, 0, 0, (k, 0.0, 0.0, -0.1))
+        others = [b for b in world.bodies() if b != world.robot]
+        deepest = min((c.distance for n in s.hand_links for c in world.closest_points(world.robot, s.body, 0.01, link_a=n)),
+                      default=0.0)
+    finally:
+        world.close()
+    thumb = [c for c in sample.contacts if c.link.startswith("rh_th")]
+    fingers = [c for c in sample.contacts if not c.link.startswith("rh_th")]
+    assert thumb and min(c.normal[2] for c in thumb) < -0.5  # the thumb pushes up on the underside
+    assert sum(c.normal[2] > 0.9 for c in fingers) >= 2  # fingertips press on the top
+    assert deepest >= -C.MAX_PENETRATION - 1e-6 and others

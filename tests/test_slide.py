@@ -28,9 +28,9 @@ def manip(polygon, overhang=None):
 
 
 def test_region_clipped_to_table_and_reach(scene):
-    reg = sr.final_region(manip([(0.0, -0.3), (0.4, -0.3), (0.4, 0.1), (0.0, 0.1)]), scene)
+    reg = sr.final_region(manip([(0.1, -0.3), (0.5, -0.3), (0.5, 0.1), (0.1, 0.1)]), scene)
     poly = np.array(reg["polygon"])
-    assert poly[:, 0].min() == pytest.approx(0.15)  # table's near edge
+    assert poly[:, 0].min() == pytest.approx(0.25)  # table's near edge
     assert 0 < reg["size"] < 1
     far = sr.final_region(manip([(0.7, 0.0), (1.1, 0.0), (1.1, 0.3), (0.7, 0.3)]), scene)
     assert np.all(np.linalg.norm(np.array(far["polygon"]), axis=1) <= sr.REACH + 1e-9)
@@ -38,15 +38,15 @@ def test_region_clipped_to_table_and_reach(scene):
 
 def test_overhang_band_and_checks(scene):
     box = trimesh.creation.box([0.1, 0.05, 0.002])
-    T = make_transform([0.2, -0.3, 0.721])
-    reg = sr.final_region(manip([(0.08, -0.6), (0.24, -0.6), (0.24, 0.2), (0.08, 0.2)], (0.3, 0.45)), scene,
+    T = make_transform([0.3, -0.3, 0.721])
+    reg = sr.final_region(manip([(0.18, -0.6), (0.34, -0.6), (0.34, 0.2), (0.18, 0.2)], (0.3, 0.45)), scene,
                           box.vertices + T[:3, 3])
     xs = np.array(reg["polygon"])[:, 0]
-    assert xs.min() == pytest.approx(0.15 + 0.1 * 0.05) and xs.max() == pytest.approx(0.15 + 0.1 * 0.2)
-    inside = sr.pose_checks(reg, make_transform([0.16, -0.3, 0.721]), box)
+    assert xs.min() == pytest.approx(0.25 + 0.1 * 0.05) and xs.max() == pytest.approx(0.25 + 0.1 * 0.2)
+    inside = sr.pose_checks(reg, make_transform([0.26, -0.3, 0.721]), box)
     assert inside["in_region"] and inside["qm"] == 0.0 and 0.3 <= inside["overhang"] <= 0.45
     out = sr.pose_checks(reg, T, box)
-    assert not out["in_region"] and out["qm"] < 0 and out["d_region"] == pytest.approx(0.2 - 0.17)
+    assert not out["in_region"] and out["qm"] < 0 and out["d_region"] == pytest.approx(0.3 - 0.27)
 
 
 def test_polygon_distance_and_sampling():
@@ -147,7 +147,7 @@ def _slide_object(scene, mesh, mass, xy, m, seed=0):
 def test_thin_flat_object_reaches_the_edge_band_without_sinking_or_tipping(scene):
     card = trimesh.creation.cylinder(radius=0.06, height=0.0012, sections=48)  # a CD-like 1.2 mm disc
     m = Manipulation("edge", "flat", "slide", ManipulationConstraints(),
-                     FinalRegion(((0.08, -0.70), (0.24, -0.70), (0.24, -0.40), (0.08, -0.40)), "robot", (0.3, 0.45)),
+                     FinalRegion(((0.18, -0.75), (0.34, -0.75), (0.34, 0.55), (0.18, 0.55)), "robot", (0.3, 0.45)),
                      ("edge_pinch",), "test")
     sec, T0 = _slide_object(scene, card, 0.016, (0.5, -0.45), m)
     assert sec["success"], sec["reason"]
@@ -158,6 +158,15 @@ def test_thin_flat_object_reaches_the_edge_band_without_sinking_or_tipping(scene
     assert check["in_region"] and 0.3 <= check["overhang"] <= 0.45 and check["upright"]
     assert abs(final[2, 3] - T0[2, 3]) < 0.002  # not pressed into the table
     assert all(wp["object_pose"]["position"][2] > T0[2, 3] - 0.002 for wp in sec["waypoints"])
+
+
+def test_a_final_region_off_the_table_is_reported_not_raised(scene):
+    card = trimesh.creation.cylinder(radius=0.06, height=0.0012, sections=48)
+    m = Manipulation("off_table", "flat", "slide", ManipulationConstraints(),
+                     FinalRegion(((-0.3, -0.7), (-0.1, -0.7), (-0.1, -0.4), (-0.3, -0.4)), "robot", (0.3, 0.45)),
+                     ("edge_pinch",), "test")
+    sec, _ = _slide_object(scene, card, 0.016, (0.6, -0.45), m)
+    assert not sec["success"] and "empty" in sec["reason"] and not sec["in_final_region"]
 
 
 def test_cylinder_is_dragged_upright_into_region(scene):

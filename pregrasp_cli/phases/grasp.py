@@ -175,7 +175,7 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
     entry["refinements"] = level
     with silence_stdout():  # pybullet warns on the C-level stdout (non-unit joint axes)
         world.restore(state[0])
-        specs = sample_specs(level, len(sampler.closings(grasp)))
+        specs = sample_specs(level, sampler.n_directions(grasp, level))
     spent0, t0 = entry["seconds"], time.perf_counter()
     for start in range(0, len(specs), BATCH):
         if time_cap is not None and spent0 + time.perf_counter() - t0 > time_cap:

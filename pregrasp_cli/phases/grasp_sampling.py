@@ -12,14 +12,21 @@ fingers at ``joints_open``, starts ``STANDOFF`` back along the approach from the
 the grasp centre on the object's box centre, and moves forward (conservative advancement, every
 step by arm IK) until a hand link touches the object or the table, or the grasp centre reaches
 the box centre. Each finger then closes from ``joints_open`` towards ``joints_closed`` and stops
-at the object, the table or another finger. A sample is kept when the robot is collision-free
+at the object, the table or another finger (a step that would push it in is bisected).
+
+At a table edge (the object overhangs it by more than ``EDGE_OVERHANG``) side approaches come
+from the overhang first: straight across the edge, then along it both ways. A ``fingers``
+template (the edge pinch) puts the closed thumb tip under the middle of the overhang, closes
+straight up (thumb below, fingers on top) and lowers the palm onto the object instead of moving
+along the approach. A sample is kept when the robot is collision-free
 (table, object and self-collision of every link pair, finger on finger included: the arm
 trajectory planner refuses such a goal) and has at least two contacts; it is
 rated by :func:`pregrasp_cli.quality.evaluate_grasp`.
 
-Refinement levels (A9, "refine the sampling resolution"): level 0 tries the two shortest
-closing directions straight; level 1 adds every closing direction, swings of +-25 deg and
-offsets of +-25%; level 2 swings of +-50 deg, pitches of +-20 deg and offsets of +-40%.
+Refinement levels (A9, "refine the sampling resolution"): level 0 tries the two best
+(approach, closing) directions straight; level 1 adds every direction but the mirrored template
+approach, swings of +-25 deg and offsets of +-25%; level 2 all directions, swings of +-50 deg,
+pitches of +-20 deg and offsets of +-40%.
 """
 
 from __future__ import annotations
@@ -29,83 +36,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pregrasp_cli import constants
-from pregrasp_cli.geometry import canonical_frame, invert, pose_to_matrix, project_to_surface
+from pregrasp_cli.geometry import canonical_frame, pose_to_matrix, project_to_surface
 from pregrasp_cli.model import Contact, GraspType, JointState, Pose
+from pregrasp_cli.phases.grasp_frame import GraspFrame, grasp_frame
 from pregrasp_cli.quality import GraspQuality, evaluate_grasp
-
-# -- grasp frames of the templates -------------------------------------------------------
-
-#: A digit whose tip moves more than this (m) from open to closed takes part in the grasp.
-ACTIVE_MOTION = 0.015
-
-
-@dataclass(frozen=True)
-class GraspFrame:
-    """Where a template holds an object, in the palm-link frame (metres, unit vectors).
-
-    Attributes
-    ----------
-    centre : (3,) float
-        Grasp centre: the object's target point sits here.
-    closing : (3,) float
-        Unit closing axis, thumb tip -> active fingertips.
-    approach : (3,) float
-        Unit approach axis, orthogonal to ``closing``.
-    aperture : float
-        Thumb-to-fingers distance at ``joints_open``.
-    active : tuple of str
-        Names of the digits taking part.
-    """
-
-    centre: np.ndarray
-    closing: np.ndarray
-    approach: np.ndarray
-    aperture: float
-    active: tuple[str, ...]
-
-    def rotation_to(self, closing_world: np.ndarray, approach_world: np.ndarray) -> np.ndarray:
-        """(3, 3) palm rotation in the world mapping ``closing`` -> ``closing_world`` and
-        ``approach`` -> ``approach_world`` (both (3,), made orthonormal, closing kept exact)."""
-        c = np.asarray(closing_world, dtype=float)
-        c = c / np.linalg.norm(c)
-        a = np.asarray(approach_world, dtype=float)
-        a = a - (a @ c) * c
-        a = a / np.linalg.norm(a)
-        world = np.column_stack((c, a, np.cross(c, a)))
-        palm = np.column_stack((self.closing, self.approach, np.cross(self.closing, self.approach)))
-        return world @ palm.T
-
-
-def _tips_in_palm(world, joints) -> dict[str, np.ndarray]:
-    world.set_joints(joints)
-    T_palm_world = invert(world.link_pose(world.hand.palm_link))
-    return {f.name: (T_palm_world @ np.r_[world.link_pose(f.tip_link)[:3, 3], 1.0])[:3] for f in world.hand.fingers}
-
-
-def grasp_frame(world, grasp: GraspType) -> GraspFrame:
-    """The :class:`GraspFrame` of ``grasp`` on ``world``'s hand (the hand joints are left at ``joints_open``)."""
-    hand = world.hand
-    thumb = next(f.name for f in hand.fingers if f.role == "thumb")
-    closed = _tips_in_palm(world, grasp.joints_closed)
-    half_state = {n: 0.5 * (a + b) for n, a, b in zip(grasp.joints_open.names, grasp.joints_open.positions,
-                                                       grasp.joints_closed.as_map().values())} \
-        if grasp.joints_open.names == grasp.joints_closed.names else grasp.joints_closed
-    half = _tips_in_palm(world, half_state)
-    opened = _tips_in_palm(world, grasp.joints_open)
-    moving = [f.name for f in hand.fingers if f.name != thumb
-              and np.linalg.norm(closed[f.name] - opened[f.name]) > ACTIVE_MOTION]
-    fingers = moving or [f.name for f in hand.fingers if f.name != thumb]
-    f_open = np.mean([opened[n] for n in fingers], axis=0)
-    f_half = np.mean([half[n] for n in fingers], axis=0)
-    closing = f_open - opened[thumb]
-    aperture = float(np.linalg.norm(closing))
-    closing = closing / aperture
-    a = np.asarray(hand.approach_axis, dtype=float)
-    a = a - (a @ closing) * closing
-    a = a / np.linalg.norm(a)
-    centre = 0.5 * (half[thumb] + f_half)
-    return GraspFrame(centre, closing, a, aperture, (thumb, *fingers))
-
 
 # -- sampling ---------------------------------------------------------------------------------
 
@@ -115,9 +49,13 @@ STANDOFF = 0.08
 CLOSE_STEPS = 16
 #: A link closer than this touches (method.md Part C item 3).
 CONTACT_TOL = constants.CONTACT_DISTANCE
+#: Halvings of a closing step that would push a finger into the object or the table.
+BISECT_STEPS = 4
 #: Contacts closer than this on the same link are merged (m).
 CONTACT_MERGE = 0.004
 MAX_APPROACH_STEPS = 40
+#: An object sticking out this far (m) over a table edge is grasped from that edge first.
+EDGE_OVERHANG = 0.01
 #: From the side, the grasp centre is aimed this far (m) into the object's near face; the hand
 #: then keeps approaching until it touches the object or the table (at most the object's depth).
 GRASP_DEPTH = 0.02
@@ -136,7 +74,7 @@ class GraspSample:
     grasp_type: str
     level: int
     index: int
-    closing: int  # index into GraspSampler.closings(grasp)
+    closing: int  # index into GraspSampler.directions(grasp)
     swing: float  # rad about the closing direction
     pitch: float  # rad about the third axis
     offset: float  # fraction of the object's extent along the third axis
@@ -146,6 +84,7 @@ class GraspSample:
     quality: GraspQuality | None = None
     reason: str = ""
     closing_world: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    approach_world: tuple[float, float, float] = (0.0, 0.0, 0.0)
     surface_gap: float = 0.0  # m: largest distance of a contact from the true mesh surface
     surface_tolerance: float = constants.SURFACE_TOLERANCE
 
@@ -161,6 +100,7 @@ class GraspSample:
 
     def describe(self) -> dict:
         return {"level": self.level, "index": self.index, "closing": list(self.closing_world),
+                "approach": list(self.approach_world),
                 "swing": self.swing, "pitch": self.pitch, "offset": self.offset}
 
 
@@ -228,7 +168,10 @@ class GraspSampler:
         self.hand_links = self._hand_links()
         self.finger_links = self._finger_links()
         self._frames: dict[str, GraspFrame] = {}
-        self._closings: dict[str, list[np.ndarray]] = {}
+        self._closings: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+        self._mirror: dict[str, np.ndarray] = {}  # grasp type -> its mirrored template approach
+        self._mirrored: dict[str, int] = {}  # grasp type -> number of directions of that approach (last)
+        self.edge_normal = self._edge_normal()
 
     # -- links ------------------------------------------------------------------------------
 
@@ -267,25 +210,99 @@ class GraspSampler:
         return self._frames[grasp.name]
 
     def approach_world(self, grasp: GraspType) -> np.ndarray:
-        """(3,) unit approach direction of ``grasp`` in the world."""
+        """(3,) unit approach direction of ``grasp`` in the world: the template's, from the object's
+        canonical frame."""
         d = self.canonical.T_world_canonical[:3, :3] @ np.asarray(grasp.approach, dtype=float)
         return d / np.linalg.norm(d)
 
-    def closings(self, grasp: GraspType) -> list[np.ndarray]:
-        """World closing directions (3,) for ``grasp`` (cached per grasp type): the object's box axes
-        (both signs) orthogonal to the approach, those whose extent fits the open hand first,
-        shortest first; for a vertical axis the thumb-under sign (+z) first. A side approach between
-        two box axes (a diagonal wrap) also closes horizontally across the approach.
+    def approaches(self, grasp: GraspType) -> list[np.ndarray]:
+        """World approach directions (3,) to try, best first.
+
+        A side approach (``|d_z| < 0.7``) is tried at the overhang first when the object sticks out
+        over a table edge: straight into the table across that edge, then along the edge both ways
+        (the forearm then lies along the edge instead of reaching back past the robot's base;
+        :meth:`target_pose` centres these on the overhang), then the template's, then its mirror
+        about the canonical x = y plane (the canonical quadrant puts the shoulder between +x and +y,
+        so the template's "away from the shoulder" side is either of the two; used from refinement
+        level 2 on, :meth:`n_directions`). A top approach is the template's only.
         """
+        d = self.approach_world(grasp)
+        out = [d]
+        if abs(d[2]) < 0.7:
+            a = np.asarray(grasp.approach, dtype=float)
+            mirror = self.canonical.T_world_canonical[:3, :3] @ np.array([a[1], a[0], a[2]])
+            out.append(mirror / np.linalg.norm(mirror))
+            self._mirror[grasp.name] = out[-1]
+            if self.edge_normal is not None:
+                n, h = self.edge_normal, np.linalg.norm(d[:2])
+                along = np.cross((0.0, 0.0, 1.0), n)
+                edge = [-n * h, along * h, -along * h]
+                for v in edge:
+                    v[2] = d[2]
+                out[:0] = [v / np.linalg.norm(v) for v in edge]
+        kept: list[np.ndarray] = []
+        for v in out:
+            if all(v @ k < np.cos(np.radians(10.0)) for k in kept):
+                kept.append(v)
+        return kept
+
+    def directions(self, grasp: GraspType) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(approach, closing) world pairs of ``grasp`` (cached): each approach of :meth:`approaches`
+        in turn, with its closing directions in the order of :meth:`closings`."""
         if grasp.name not in self._closings:
-            rows = self._closings_for(grasp, self.approach_world(grasp))
-            rows.sort(key=lambda t: t[:3])
-            self._closings[grasp.name] = [t[3] for t in rows]
+            pairs, mirrored = [], 0
+            for d in self.approaches(grasp):
+                rows = self._closings_for(grasp, d)
+                rows.sort(key=lambda t: t[:3])
+                pairs += [(d, t[3]) for t in rows]
+                mirrored = len(rows) if d is self._mirror.get(grasp.name) else 0
+            self._closings[grasp.name] = pairs
+            self._mirrored[grasp.name] = mirrored
         return self._closings[grasp.name]
+
+    def n_directions(self, grasp: GraspType, level: int) -> int:
+        """How many of :meth:`directions` a refinement ``level`` uses: the mirrored template approach
+        (last) only from level 2 on."""
+        n = len(self.directions(grasp))
+        return n if level >= 2 else n - self._mirrored[grasp.name]
+
+    def closings(self, grasp: GraspType) -> list[np.ndarray]:
+        """World closing directions (3,) of the first approach: the object's box axes (both signs)
+        orthogonal to it, those whose extent fits the open hand first, shortest first; for a vertical
+        axis the thumb-under sign (+z) first. A side approach between two box axes (a diagonal wrap)
+        also closes horizontally across the approach.
+        """
+        first = self.directions(grasp)[0][0] if self.directions(grasp) else None
+        return [c for d, c in self.directions(grasp) if d is first]
+
+    def _edge_normal(self) -> np.ndarray | None:
+        """(3,) outward horizontal normal of the table edge the object overhangs most (by more than
+        ``EDGE_OVERHANG``), or None; sets ``edge_line`` and ``edge_outer``, the edge's and the
+        object's outermost offsets (m) along it."""
+        table = self.world.scene.table
+        lo = np.asarray(table.center, dtype=float) - 0.5 * np.asarray(table.size[:2], dtype=float)
+        hi = np.asarray(table.center, dtype=float) + 0.5 * np.asarray(table.size[:2], dtype=float)
+        xy = self.vertices_world[:, :2]
+        beyond = [(float(np.max(lo[0] - xy[:, 0])), (-1.0, 0.0)), (float(np.max(xy[:, 0] - hi[0])), (1.0, 0.0)),
+                  (float(np.max(lo[1] - xy[:, 1])), (0.0, -1.0)), (float(np.max(xy[:, 1] - hi[1])), (0.0, 1.0))]
+        depth, normal = max(beyond)
+        if depth <= EDGE_OVERHANG:
+            return None
+        n = np.array([*normal, 0.0])
+        self.edge_outer = float(np.max(self.vertices_world @ n))
+        self.edge_line = self.edge_outer - depth
+        beyond_edge = self.vertices_world[self.vertices_world @ n > self.edge_line]
+        self.overhang_vertices = beyond_edge
+        centre = beyond_edge.mean(axis=0)
+        self.overhang_centre = centre + n * (0.5 * (self.edge_line + self.edge_outer) - centre @ n)
+        self.overhang_centre[2] = self.box_center[2]
+        return n
 
     def _closings_for(self, grasp: GraspType, d: np.ndarray) -> list[tuple[bool, float, float, np.ndarray]]:
         R = self.canonical.T_world_canonical[:3, :3]
         aperture = self.frame(grasp).aperture
+        if grasp.hand_approach == "fingers":  # palm over the top, thumb below: closing straight up
+            return [(False, float(self.canonical.dims[2]), 0.0, np.array([0.0, 0.0, 1.0]))]
         out = []
         for i in range(3):
             axis = R[:, i]
@@ -303,10 +320,11 @@ class GraspSampler:
         return out
 
     def target_pose(self, grasp: GraspType, closing: np.ndarray, swing: float, pitch: float,
-                    offset: float) -> np.ndarray:
-        """(4, 4) palm pose putting the grasp centre on the (shifted) box centre."""
+                    offset: float, approach: np.ndarray | None = None) -> np.ndarray:
+        """(4, 4) palm pose putting the grasp centre on the (shifted) box centre (``approach``
+        defaults to the template's)."""
         fr = self.frame(grasp)
-        d = self.approach_world(grasp)
+        d = self.approach_world(grasp) if approach is None else np.asarray(approach, dtype=float)
         c = np.asarray(closing, dtype=float)
         d = d - (d @ c) * c
         d = d / np.linalg.norm(d)
@@ -318,10 +336,20 @@ class GraspSampler:
         R = fr.rotation_to(c, d)
         R_c = self.canonical.T_world_canonical[:3, :3]
         extent = float(np.abs(R_c.T @ third) @ self.canonical.dims)
-        point = self.box_center + offset * extent * third
-        if abs(d[2]) < 0.7:  # from the side: aim at the near part (the overhang at a table edge)
+        point = self.box_center.copy()
+        if grasp.hand_approach == "fingers":
+            if self.edge_normal is not None:  # the thumb's closed tip under the middle of the overhang,
+                point = self.overhang_centre.copy()  # moved back until the fingertips end on the object
+                far = float(np.max(self.overhang_vertices @ d))
+                point = point + d * min(0.0, far - fr.reach - point @ d)
+        elif abs(d[2]) < 0.7:  # from the side: aim at the near part (the overhang at a table edge)
             depth = float(np.abs(R_c.T @ d) @ self.canonical.dims) / 2
             point = point - d * max(0.0, depth - GRASP_DEPTH)
+            if self.edge_normal is not None and abs(d @ self.edge_normal) < 0.3:
+                # along the edge: the grasp centre on the middle of the overhang
+                n = self.edge_normal
+                point = point + n * (0.5 * (self.edge_line + self.edge_outer) - point @ n)
+        point = point + offset * extent * third
         T = np.eye(4)
         T[:3, :3] = R
         T[:3, 3] = point - R @ fr.centre
@@ -346,13 +374,16 @@ class GraspSampler:
         """Approach, close the fingers, collect contacts, check collisions and rate one sample."""
         w = self.world
         k, swing, pitch, offset = spec
-        closing = self.closings(grasp)[k]
-        T_goal = self.target_pose(grasp, closing, swing, pitch, offset)
+        approach, closing = self.directions(grasp)[k]
+        T_goal = self.target_pose(grasp, closing, swing, pitch, offset, approach)
         d = T_goal[:3, :3] @ self.frame(grasp).approach
+        if grasp.hand_approach == "fingers":  # the palm comes down onto the top, the thumb clear below
+            d = -(T_goal[:3, :3] @ self.frame(grasp).closing)
         T = T_goal.copy()
         T[:3, 3] -= d * STANDOFF
         sample = GraspSample(grasp.name, level, index, k, swing, pitch, offset, T, w.get_joints(),
-                             closing_world=tuple(float(x) for x in closing))
+                             closing_world=tuple(float(x) for x in closing),
+                             approach_world=tuple(float(x) for x in approach))
         w.set_joints(grasp.joints_open)
         q_arm = self._ik(T, self.arm_seed, 3)
         if q_arm is None:
@@ -429,8 +460,22 @@ class GraspSampler:
                 free = chain[frozen[name]:]
                 prev = dict(zip(free, w.get_joints(free).positions))
                 before[name] = prev
-                w.set_joints({j: q_open.get(j, prev[j]) + a * (q_closed.get(j, prev[j]) - q_open.get(j, prev[j]))
-                              for j in free})
+                target = {j: q_open.get(j, prev[j]) + a * (q_closed.get(j, prev[j]) - q_open.get(j, prev[j]))
+                          for j in free}
+                w.set_joints(target)
+                if self._distance(self.finger_links[name], 0.05, table=True) < -constants.MAX_PENETRATION:
+                    # the step pushes a link into the object or the table: bisect it, then the finger stops
+                    lo, hi = 0.0, 1.0
+                    for _ in range(BISECT_STEPS):
+                        mid = 0.5 * (lo + hi)
+                        w.set_joints({j: prev[j] + mid * (target[j] - prev[j]) for j in free})
+                        if self._distance(self.finger_links[name], 0.05, table=True) < -constants.MAX_PENETRATION:
+                            hi = mid
+                        else:
+                            lo = mid
+                    w.set_joints({j: prev[j] + lo * (target[j] - prev[j]) for j in free})
+                    frozen[name] = len(chain)
+                    continue
                 for i in range(frozen[name], len(chain)):
                     dist = self._distance(link_of[name][i], 0.05, table=True)
                     if dist < -constants.MAX_PENETRATION:

@@ -108,6 +108,12 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
                        contact_fraction=1.0, max_joint_step=0.0, qm=start["qm"], already_in_region=True,
                        success=True, reason="object already lies in F: no slide needed")
         return section
+    if len(region["polygon"]) < 3:
+        section.update(waypoints=[], object_pose_final=pose_initial.to_dict(), in_final_region=False,
+                       contact_fraction=0.0, max_joint_step=0.0, qm=start["qm"], already_in_region=False,
+                       success=False, reason=f"final region of {manip.name!r} is empty once clipped to the "
+                                             "table and the arm's reach")
+        return section
     touching = world.link_contacts(links, body)
     if not touching:
         section.update(waypoints=[], object_pose_final=pose_initial.to_dict(), in_final_region=False,

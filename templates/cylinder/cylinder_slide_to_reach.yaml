@@ -10,10 +10,10 @@ constraints:
   max_targets: 50
 final_region:
   polygon:
-  - [0.3, -0.45]
-  - [0.55, -0.45]
-  - [0.55, 0.1]
-  - [0.3, 0.1]
+  - [0.4, -0.45]
+  - [0.65, -0.45]
+  - [0.65, 0.1]
+  - [0.4, 0.1]
   frame_id: robot
   overhang: null
 grasp_types: [large_diameter_wrap, medium_wrap, small_diameter_wrap, power_sphere, precision_sphere]

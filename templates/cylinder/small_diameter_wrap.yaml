@@ -23,3 +23,4 @@ final_regions: [light_box_slide_to_reach, cylinder_slide_to_reach]
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
 description: 'Fist around a thin handle (a bat lying on the table), taken from above. Lifts: light_box,
   cylinder.'
+hand_approach: palm

@@ -23,3 +23,4 @@ final_regions: [flat_slide_to_edge]
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
 description: 'Key grip: the thumb pad presses the overhanging object against the side of the flexed index.
   Lifts: flat.'
+hand_approach: palm

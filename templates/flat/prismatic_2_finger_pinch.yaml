@@ -23,3 +23,4 @@ final_regions: [flat_slide_to_edge, light_box_slide_to_reach]
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
 description: 'Thumb and index tips pinch the overhanging part of a flat object, or the sides of a small
   box. Lifts: flat, light_box.'
+hand_approach: palm

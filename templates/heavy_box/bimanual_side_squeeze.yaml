@@ -23,3 +23,4 @@ final_regions: [heavy_box_slide_to_body]
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
 description: 'Two flat hands squeeze opposite side faces (this hand on +y, the other mirrored on -y) and
   lift by friction. Lifts: heavy_box.'
+hand_approach: palm

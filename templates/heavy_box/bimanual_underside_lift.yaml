@@ -23,3 +23,4 @@ final_regions: [heavy_box_slide_to_edge]
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
 description: 'Both hands palm up under the overhanging part, fingers curling round the far edge. Lifts:
   heavy_box.'
+hand_approach: palm

@@ -10,10 +10,10 @@ constraints:
   max_targets: 50
 final_region:
   polygon:
-  - [0.25, -0.35]
-  - [0.45, -0.35]
-  - [0.45, 0.15]
-  - [0.25, 0.15]
+  - [0.35, -0.35]
+  - [0.55, -0.35]
+  - [0.55, 0.15]
+  - [0.35, 0.15]
   frame_id: robot
   overhang: null
 grasp_types: [medium_wrap, bimanual_side_squeeze]

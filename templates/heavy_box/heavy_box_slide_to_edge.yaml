@@ -10,10 +10,10 @@ constraints:
   max_targets: 50
 final_region:
   polygon:
-  - [0.08, -0.45]
-  - [0.28, -0.45]
-  - [0.28, 0.15]
-  - [0.08, 0.15]
+  - [0.18, -0.45]
+  - [0.38, -0.45]
+  - [0.38, 0.15]
+  - [0.18, 0.15]
   frame_id: robot
   overhang: [0.15, 0.35]
 grasp_types: [bimanual_underside_lift, medium_wrap]

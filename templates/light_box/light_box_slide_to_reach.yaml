@@ -10,10 +10,10 @@ constraints:
   max_targets: 50
 final_region:
   polygon:
-  - [0.3, -0.45]
-  - [0.55, -0.45]
-  - [0.55, 0.15]
-  - [0.3, 0.15]
+  - [0.4, -0.45]
+  - [0.65, -0.45]
+  - [0.65, 0.15]
+  - [0.4, 0.15]
   frame_id: robot
   overhang: null
 grasp_types: [tripod, prismatic_2_finger_pinch, prismatic_3_finger_pinch, medium_wrap, small_diameter_wrap]
