@@ -367,7 +367,8 @@ class GraspSampler:
         return min((c.distance for c in rows), default=limit)
 
     def _ik(self, T: np.ndarray, seed: JointState, tries: int) -> JointState | None:
-        res = self.world.arm_ik(self.world.hand.palm_link, T, seed=seed, max_tries=tries, rng=0, apply=True)
+        res = self.world.arm_ik(self.world.hand.palm_link, T, seed=seed, max_tries=tries, rng=0, apply=True,
+                                fail_fast=True)
         return res.joints if res.success else None
 
     def adapt(self, grasp: GraspType, level: int, index: int, spec) -> GraspSample:
