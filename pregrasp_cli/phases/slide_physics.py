@@ -234,7 +234,8 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
          extend=None, max_extensions: int = 2, gap: float = 0.0) -> dict:
     """Simulate the hand pushing the object along ``palm_poses`` (commanded at ``times``).
 
-    ``world`` is reset first (fresh physics state). ``press_dir`` (3,) is the unit direction of
+    ``world`` is reset first (fresh physics state; a World an earlier push left without its robot
+    is only emptied of objects, not rebuilt). ``press_dir`` (3,) is the unit direction of
     the press (into the object); ``gap`` (m) is the fingers' distance to the object at the start
     pose, added to the press depth so that they close it. ``extend``, if given, is called at the end of the motion with
     the simulated object pose (4, 4) and the current time, while the hand still presses; it
@@ -247,9 +248,15 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
     """
     from pregrasp_cli.sim.free_hand import FreeHand, drop_robot, stiff_contacts
 
-    world.reset_simulation()
-    drop_robot(world)
-    stiff_contacts(world, ERP)
+    if world.robot == -1 and getattr(world, "_push_world", None) == world._p:
+        # a physics-only World left by an earlier push: empty it instead of rebuilding the robot (~40 ms)
+        for b in list(world.objects):
+            world.remove_body(b)
+    else:
+        world.reset_simulation()
+        drop_robot(world)
+        stiff_contacts(world, ERP)
+        world._push_world = world._p
     body = world.add_object(mesh, mass, T_world_object, friction=friction, visual=False)
     fr = world.scene.friction
     g = float(np.linalg.norm(world.scene.gravity))
