@@ -133,7 +133,8 @@ def plan_path(world, body: int, T_world_object: np.ndarray, arm_start: JointStat
     saved = world.get_joints(world.arm_joint_names)
     try:
         if n > 4:  # cheap rejection first: the end pose must be reachable at all
-            end = world.arm_ik(palm, steps[-1] @ T_palm0, seed=arm_start, max_tries=IK_TRIES + 1, rng=rng_seed)
+            end = world.arm_ik(palm, steps[-1] @ T_palm0, seed=arm_start, max_tries=IK_TRIES + 1, rng=rng_seed,
+                               fail_fast=True)
             if not end.success:
                 out.reason = f"end pose: arm IK failed ({end.reason})"
                 return out
