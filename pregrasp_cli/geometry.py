@@ -18,13 +18,40 @@ from pregrasp_cli.model import Pose, StartPoseSpec
 
 
 def quat_to_matrix(quat_xyzw) -> np.ndarray:
-    """(4,) xyzw -> (3, 3) rotation matrix."""
-    return Rotation.from_quat(np.asarray(quat_xyzw, dtype=float)).as_matrix()
+    """(4,) xyzw (normalised here) -> (3, 3) rotation matrix.
+
+    Closed form rather than scipy's Rotation: this runs at every physics step of a push, where
+    the scipy object costs about ten times as much.
+    """
+    x, y, z, w = (float(v) for v in quat_xyzw)
+    n = x * x + y * y + z * z + w * w
+    if not n > 0.0 or not np.isfinite(n):
+        raise ValueError(f"not a quaternion: {quat_xyzw!r}")
+    s = 2.0 / n
+    return np.array([
+        [1.0 - s * (y * y + z * z), s * (x * y - z * w), s * (x * z + y * w)],
+        [s * (x * y + z * w), 1.0 - s * (x * x + z * z), s * (y * z - x * w)],
+        [s * (x * z - y * w), s * (y * z + x * w), 1.0 - s * (x * x + y * y)],
+    ])
 
 
 def matrix_to_quat(R) -> np.ndarray:
-    """(3, 3) rotation matrix -> (4,) xyzw with w >= 0."""
-    q = Rotation.from_matrix(np.asarray(R, dtype=float)).as_quat()
+    """(3, 3) rotation matrix -> (4,) unit xyzw with w >= 0 (Shepperd's method, closed form)."""
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = np.asarray(R, dtype=float)
+    tr = m00 + m11 + m22
+    if tr > 0.0:
+        t = 2.0 * np.sqrt(1.0 + tr)
+        q = np.array([(m21 - m12) / t, (m02 - m20) / t, (m10 - m01) / t, 0.25 * t])
+    elif m00 >= m11 and m00 >= m22:
+        t = 2.0 * np.sqrt(max(1.0 + m00 - m11 - m22, 1e-300))
+        q = np.array([0.25 * t, (m01 + m10) / t, (m02 + m20) / t, (m21 - m12) / t])
+    elif m11 >= m22:
+        t = 2.0 * np.sqrt(max(1.0 + m11 - m00 - m22, 1e-300))
+        q = np.array([(m01 + m10) / t, 0.25 * t, (m12 + m21) / t, (m02 - m20) / t])
+    else:
+        t = 2.0 * np.sqrt(max(1.0 + m22 - m00 - m11, 1e-300))
+        q = np.array([(m02 + m20) / t, (m12 + m21) / t, 0.25 * t, (m10 - m01) / t])
+    q = q / np.linalg.norm(q)
     return -q if q[3] < 0 else q
 
 

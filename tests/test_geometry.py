@@ -320,3 +320,23 @@ def test_region_polygon_world_follows_the_robot_base():
     world = region_polygon_world(region, base)
     assert np.allclose(world, [[1.0, 2.1], [1.0, 2.3], [0.8, 2.3]])
     assert np.allclose(region_polygon_world(FinalRegion(region.polygon, "world"), base), region.polygon)
+
+
+def test_closed_form_quaternions_match_scipy_and_keep_w_non_negative():
+    from scipy.spatial.transform import Rotation
+
+    from pregrasp_cli.geometry import matrix_to_quat, quat_to_matrix
+
+    mats = list(Rotation.random(2000, random_state=7).as_matrix())
+    mats += [np.eye(3), np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0])]
+    for R in mats:
+        q = matrix_to_quat(R)
+        ref = Rotation.from_matrix(R).as_quat()
+        ref = -ref if ref[3] < 0 else ref
+        assert q[3] >= 0 and abs(np.linalg.norm(q) - 1) < 1e-12
+        assert np.allclose(quat_to_matrix(q), R, atol=1e-12)
+        if ref[3] > 1e-9:  # away from w = 0, where q and -q are both canonical
+            assert np.allclose(q, ref, atol=1e-12)
+    assert np.allclose(quat_to_matrix((0.0, 0.0, 0.0, 2.0)), np.eye(3))  # normalised on the way in
+    with pytest.raises(ValueError):
+        quat_to_matrix((0.0, 0.0, 0.0, 0.0))

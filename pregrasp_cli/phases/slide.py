@@ -382,12 +382,15 @@ def slide_plan(plan: dict[str, Any], world, physics_world, store, *, source: str
     section = None
     seen: set = set()
     distinct = []  # (index in adapt.candidates, manipulation, joints)
+    manips: dict[str | None, Any] = {}  # preshape -> its manipulation (one database lookup each)
     for k, cand in enumerate(cands):
         key = (cand.get("preshape"), tuple(np.round(cand["joints"]["positions"], 3)))
         if key in seen:
             continue
         seen.add(key)
-        distinct.append((k, choose_manipulation(store, category, cand.get("preshape")),
+        if cand.get("preshape") not in manips:
+            manips[cand.get("preshape")] = choose_manipulation(store, category, cand.get("preshape"))
+        distinct.append((k, manips[cand.get("preshape")],
                          JointState.from_dict(cand["joints"], file=source, where=f"adapt.candidates[{k}].joints")))
     order = rank_candidates(world, [d[1] for d in distinct], trial.obj.mesh, trial.obj.mass, trial.pose_initial,
                             [d[2] for d in distinct], friction=trial.obj.spec.friction)
