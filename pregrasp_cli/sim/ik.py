@@ -131,9 +131,10 @@ def arm_ik(world: World, link: str, T_target: np.ndarray, *, seed: JointState | 
         rng = np.random.default_rng(0 if rng is None else rng)
     seed_q = np.array(start.positions if seed is None else [seed.as_map()[n] for n in arm], dtype=float)
 
-    def put(qv) -> None:
-        for j, v in zip(arm_idx, qv):
-            p.resetJointState(robot, j, float(v), 0.0)
+    zero = [[0.0]] * len(arm_idx)
+
+    def put(qv) -> None:  # one call for all arm joints
+        p.resetJointStatesMultiDof(robot, arm_idx, [[float(v)] for v in qv], zero)
 
     if fail_fast and ik_link == world.flange:
         reach = arm_reach(world)

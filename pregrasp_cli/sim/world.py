@@ -14,6 +14,7 @@ effective coefficients are hand-object = ``hand_object`` and object-table = ``ob
 from __future__ import annotations
 
 import contextlib
+import functools
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,6 +41,20 @@ PEDESTAL_HALF_WIDTH = 0.09  # m
 #: Bullet pads convex-hull shapes by a 1 mm margin, which biases every distance; primitives are exact.
 COLLISION_MARGIN = 1e-4  # m
 _MOVABLE = (pybullet.JOINT_REVOLUTE, pybullet.JOINT_PRISMATIC)
+
+
+class _Client(bullet_client.BulletClient):
+    """``BulletClient`` that keeps each bound function after its first lookup.
+
+    The stock wrapper builds a new ``functools.partial`` on every attribute access; a slide makes
+    about 80 000 pybullet calls, and the lookups alone cost about 80 ms of it.
+    """
+
+    def __getattr__(self, name):
+        attribute = super().__getattr__(name)
+        if name != "disconnect" and isinstance(attribute, functools.partial):
+            self.__dict__[name] = attribute
+        return attribute
 
 
 def resolve_urdf(spec: str | Path) -> Path:
@@ -97,7 +112,7 @@ class World(DynamicsMixin, CollisionMixin):
             raise HandError(f"robot URDF not found: {self.robot_urdf}", field="robot_urdf")
         self._floor = floor
         with silence_stdout():
-            self._p = bullet_client.BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+            self._p = _Client(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
         self.client_id: int = self._p._client
         try:
             self._build()
@@ -289,8 +304,9 @@ class World(DynamicsMixin, CollisionMixin):
         values = joints.as_map() if isinstance(joints, JointState) else dict(joints)
         if couple:
             values = self.couple(values)
-        for name, q in values.items():
-            self._p.resetJointState(self.robot, self._index(name), float(q), 0.0)
+        if values:  # one call for all joints
+            self._p.resetJointStatesMultiDof(self.robot, [self._index(n) for n in values],
+                                             [[float(q)] for q in values.values()], [[0.0]] * len(values))
 
     def get_joints(self, names: Iterable[str] | None = None) -> JointState:
         """Current positions of ``names`` (default: all joints, arm first)."""
