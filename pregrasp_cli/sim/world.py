@@ -192,6 +192,7 @@ class World(DynamicsMixin, CollisionMixin):
     def _index_robot(self) -> None:
         p, r = self._p, self.robot
         self.link_index: dict[str, int] = {p.getBodyInfo(r)[0].decode(): -1}
+        self._link_names: dict[int, str] | None = None
         self.joint_index: dict[str, int] = {}
         self._parent: dict[int, int] = {}
         limits: dict[str, tuple[float, float]] = {}
@@ -334,7 +335,10 @@ class World(DynamicsMixin, CollisionMixin):
     def link_name(self, body: int, link: int) -> str:
         """Name of ``link`` of ``body``: URDF link names for the robot, object names for objects."""
         if body == self.robot:
-            return next(n for n, i in self.link_index.items() if i == link) if link >= -1 else "?"
+            names = self._link_names
+            if names is None:  # index -> name (the first name of an index), built once per robot
+                names = self._link_names = {i: n for n, i in reversed(list(self.link_index.items()))}
+            return names.get(link, "?")
         if body in self.objects:
             return self.objects[body].name
         return {self.table: "table", self.floor: "floor", self.pedestal: "pedestal"}.get(body, f"body{body}")
