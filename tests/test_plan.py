@@ -93,6 +93,20 @@ def test_single_class_store_holds_every_preshape(state):
     assert view.category("flat") == store.category("flat")  # the other categories are untouched
 
 
+def test_each_preshape_is_tried_with_a_candidate_whose_fingers_touch(state):
+    touch = [{"link": "rh_fftip", "position": [0.5, 0.0, 0.75], "normal": [0.0, 0.0, 1.0], "distance": 0.001}]
+    joints = {"names": ["a"], "positions": [0.0]}
+    adapt = {"candidates": [
+        {"preshape": "card_three_finger_press", "joints": joints, "contacts": []},
+        {"preshape": "card_three_finger_press", "joints": joints, "contacts": touch},
+        {"preshape": "card_thumb_finger_press", "joints": joints, "contacts": []},
+        {"preshape": "card_thumb_finger_press", "joints": joints, "reachable": False, "contacts": touch},
+    ]}
+    combos = P._combos({"adapt": adapt}, state["store"], "flat", P.PlanConfig(max_manipulations=1), 0)
+    # the first preshape's touching candidate; the second has none that is reachable and touches: its first
+    assert [k for k, _ in combos] == [1, 2]
+
+
 def check_control_flow(plan):
     info = plan["plan"]
     attempts, fallbacks = info["attempts"], info["fallbacks"]

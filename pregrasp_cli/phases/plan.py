@@ -208,9 +208,10 @@ def _slide_attempt(adapted: dict, k: int, manip, seed: int, world, physics, tria
 def _combos(adapted: dict, store, category: str, config: PlanConfig, rng_seed: int) -> list[tuple[int, Any]]:
     """(usable candidate index, manipulation) in fallback order: preshapes outer, manipulations inner."""
     usable = _usable(adapted["adapt"])
-    best: dict[str, int] = {}
+    best: dict[str, int] = {}  # preshape -> its first candidate whose fingers touch the object (else its first)
     for k, c in enumerate(usable):
-        best.setdefault(c["preshape"], k)
+        if c["preshape"] not in best or (c.get("contacts") and not usable[best[c["preshape"]]].get("contacts")):
+            best[c["preshape"]] = k
     order = list(best.values())
     if config.preshape_order == "random":
         order = [order[i] for i in np.random.default_rng(rng_seed).permutation(len(order))]
