@@ -383,3 +383,23 @@ def test_edge_pinch_closes_the_thumb_under_the_overhang_and_the_fingers_on_top(s
     assert thumb and min(c.normal[2] for c in thumb) < -0.5  # the thumb pushes up on the underside
     assert sum(c.normal[2] > 0.9 for c in fingers) >= 2  # fingertips press on the top
     assert deepest >= -C.MAX_PENETRATION - 1e-6 and others
+
+
+def test_a_lift_passes_only_when_every_shifted_lift_holds(monkeypatch):
+    from pregrasp_cli.phases import grasp_lift as GL
+
+    runs = []
+
+    def fake(world, obj, pose, grasp, joints, *, finger_torque, seed, state, shift):
+        runs.append(shift)
+        disp = {(0.0, 0.0, 0.0): 0.004, (1e-4, 0.0, 0.0): 0.007, (0.0, 1e-4, 0.0): 0.005}[tuple(shift)]
+        return GL.LiftResult(disp <= limit, disp, 0.0, 0.1, 0.1, finger_torque, "held" if disp <= limit else "slipped")
+
+    monkeypatch.setattr(GL, "lift_once", fake)
+    limit = 0.01
+    r = GL.lift_test(None, None, None, None, None)
+    assert r.passed and r.object_displacement == 0.007 and len(runs) == len(GL.PROBES) == 3
+    runs.clear()
+    limit = 0.006  # the second shifted lift slips: the test fails there and stops
+    r = GL.lift_test(None, None, None, None, None)
+    assert not r.passed and r.object_displacement == 0.007 and len(runs) == 2

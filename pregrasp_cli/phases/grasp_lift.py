@@ -131,10 +131,33 @@ def grasp_contact_model(world, body: int, *, anchor: bool | None = None, tip_spi
     return undo
 
 
+#: Object shifts (m, world) of the repeated lifts: a lift held by luck is not a grasp. One lift
+#: is chaotic near the slip limit: the bundled bat's grasp slipped 5.9 mm, and 14.2 mm after a
+#: 1e-17 change of its quaternion (a plan file's round trip), so ``pregrasp verify`` could not
+#: reproduce it. The test passes only when every shifted lift holds; the worst one is reported.
+PROBES = ((0.0, 0.0, 0.0), (1e-4, 0.0, 0.0), (0.0, 1e-4, 0.0))
+
+
 def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointState, *,
-              finger_torque: float = FINGER_TORQUE, seed: int = 0, state: tuple[int, int] | None = None
-              ) -> LiftResult:
-    """Run the lift test for one grasp on ``world`` (its simulation is reset first).
+              finger_torque: float = FINGER_TORQUE, seed: int = 0, state=None) -> LiftResult:
+    """:func:`lift_once` at ``object_pose`` shifted by each of :data:`PROBES`; passes when every run
+    holds. Returns the first failing run, else the one that moved the object most."""
+    worst = None
+    for shift in PROBES:
+        r = lift_once(world, obj, object_pose, grasp, joints, finger_torque=finger_torque, seed=seed, state=state,
+                      shift=shift)
+        if not r.passed:
+            return r
+        if worst is None or r.object_displacement > worst.object_displacement:
+            worst = r
+    return worst
+
+
+def lift_once(world, obj, object_pose: Pose, grasp: GraspType, joints: JointState, *,
+              finger_torque: float = FINGER_TORQUE, seed: int = 0, state: tuple[int, int] | None = None,
+              shift=(0.0, 0.0, 0.0)) -> LiftResult:
+    """One lift of one grasp on ``world`` (its simulation is reset first), the object moved by
+    ``shift`` (3,) m from ``object_pose``.
 
     Parameters
     ----------
@@ -163,6 +186,8 @@ def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
     else:
         world.restore(state[0])
         body = state[1]
+    if any(shift):
+        world.set_object_pose(body, Pose(tuple(np.add(object_pose.position, shift)), object_pose.quat_xyzw))
     world.set_joints(joints)
     palm, arm = world.hand.palm_link, world.arm_joint_names
     q = joints.as_map()
