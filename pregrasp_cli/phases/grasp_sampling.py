@@ -168,10 +168,9 @@ class GraspSampler:
         self.hand_links = self._hand_links()
         self.finger_links = self._finger_links()
         self._frames: dict[str, GraspFrame] = {}
-        self._closings: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
-        self._mirror: dict[str, np.ndarray] = {}  # grasp type -> its mirrored template approach
-        self._mirrored: dict[str, int] = {}  # grasp type -> number of directions of that approach (last)
-        self.edge_normal = self._edge_normal()
+        # grasp type -> its (approach, closing) pairs and how many come before the mirrored approach
+        self._closings: dict[str, tuple[list[tuple[np.ndarray, np.ndarray]], int]] = {}
+        self.edge_normal, self.overhang_vertices, self.overhang_centre = self._edge()
 
     # -- links ------------------------------------------------------------------------------
 
@@ -226,13 +225,18 @@ class GraspSampler:
         so the template's "away from the shoulder" side is either of the two; used from refinement
         level 2 on, :meth:`n_directions`). A top approach is the template's only.
         """
+        return self._approaches(grasp)[0]
+
+    def _approaches(self, grasp: GraspType) -> tuple[list[np.ndarray], bool]:
+        """:meth:`approaches`, and whether its last one is the mirrored template approach."""
         d = self.approach_world(grasp)
         out = [d]
+        mirror = None
         if abs(d[2]) < 0.7:
             a = np.asarray(grasp.approach, dtype=float)
             mirror = self.canonical.T_world_canonical[:3, :3] @ np.array([a[1], a[0], a[2]])
-            out.append(mirror / np.linalg.norm(mirror))
-            self._mirror[grasp.name] = out[-1]
+            mirror = mirror / np.linalg.norm(mirror)
+            out.append(mirror)
             if self.edge_normal is not None:
                 n, h = self.edge_normal, np.linalg.norm(d[:2])
                 along = np.cross((0.0, 0.0, 1.0), n)
@@ -244,27 +248,28 @@ class GraspSampler:
         for v in out:
             if all(v @ k < np.cos(np.radians(10.0)) for k in kept):
                 kept.append(v)
-        return kept
+        return kept, kept[-1] is mirror
 
     def directions(self, grasp: GraspType) -> list[tuple[np.ndarray, np.ndarray]]:
         """(approach, closing) world pairs of ``grasp`` (cached): each approach of :meth:`approaches`
         in turn, with its closing directions in the order of :meth:`closings`."""
         if grasp.name not in self._closings:
-            pairs, mirrored = [], 0
-            for d in self.approaches(grasp):
+            approaches, last_is_mirror = self._approaches(grasp)
+            pairs, early = [], 0
+            for i, d in enumerate(approaches):
                 rows = self._closings_for(grasp, d)
                 rows.sort(key=lambda t: t[:3])
                 pairs += [(d, t[3]) for t in rows]
-                mirrored = len(rows) if d is self._mirror.get(grasp.name) else 0
-            self._closings[grasp.name] = pairs
-            self._mirrored[grasp.name] = mirrored
-        return self._closings[grasp.name]
+                if not (last_is_mirror and i == len(approaches) - 1):
+                    early = len(pairs)
+            self._closings[grasp.name] = (pairs, early)
+        return self._closings[grasp.name][0]
 
     def n_directions(self, grasp: GraspType, level: int) -> int:
         """How many of :meth:`directions` a refinement ``level`` uses: the mirrored template approach
         (last) only from level 2 on."""
-        n = len(self.directions(grasp))
-        return n if level >= 2 else n - self._mirrored[grasp.name]
+        pairs = self.directions(grasp)
+        return len(pairs) if level >= 2 else self._closings[grasp.name][1]
 
     def closings(self, grasp: GraspType) -> list[np.ndarray]:
         """World closing directions (3,) of the first approach: the object's box axes (both signs)
@@ -275,10 +280,11 @@ class GraspSampler:
         first = self.directions(grasp)[0][0] if self.directions(grasp) else None
         return [c for d, c in self.directions(grasp) if d is first]
 
-    def _edge_normal(self) -> np.ndarray | None:
-        """(3,) outward horizontal normal of the table edge the object overhangs most (by more than
-        ``EDGE_OVERHANG``), or None; sets ``edge_line`` and ``edge_outer``, the edge's and the
-        object's outermost offsets (m) along it."""
+    def _edge(self) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+        """The table edge the object overhangs most, by more than ``EDGE_OVERHANG``: its outward
+        horizontal normal (3,), the object's vertices beyond it (n, 3) and the overhang's centre (3,)
+        (halfway between the edge and the object's outermost point, at the box centre's height);
+        three Nones when the object overhangs no edge."""
         table = self.world.scene.table
         lo = np.asarray(table.center, dtype=float) - 0.5 * np.asarray(table.size[:2], dtype=float)
         hi = np.asarray(table.center, dtype=float) + 0.5 * np.asarray(table.size[:2], dtype=float)
@@ -287,16 +293,15 @@ class GraspSampler:
                   (float(np.max(lo[1] - xy[:, 1])), (0.0, -1.0)), (float(np.max(xy[:, 1] - hi[1])), (0.0, 1.0))]
         depth, normal = max(beyond)
         if depth <= EDGE_OVERHANG:
-            return None
+            return None, None, None
         n = np.array([*normal, 0.0])
-        self.edge_outer = float(np.max(self.vertices_world @ n))
-        self.edge_line = self.edge_outer - depth
-        beyond_edge = self.vertices_world[self.vertices_world @ n > self.edge_line]
-        self.overhang_vertices = beyond_edge
-        centre = beyond_edge.mean(axis=0)
-        self.overhang_centre = centre + n * (0.5 * (self.edge_line + self.edge_outer) - centre @ n)
-        self.overhang_centre[2] = self.box_center[2]
-        return n
+        outer = float(np.max(self.vertices_world @ n))
+        edge = outer - depth
+        overhang = self.vertices_world[self.vertices_world @ n > edge]
+        centre = overhang.mean(axis=0)
+        centre = centre + n * (0.5 * (edge + outer) - centre @ n)
+        centre[2] = self.box_center[2]
+        return n, overhang, centre
 
     def _closings_for(self, grasp: GraspType, d: np.ndarray) -> list[tuple[bool, float, float, np.ndarray]]:
         R = self.canonical.T_world_canonical[:3, :3]
@@ -348,7 +353,7 @@ class GraspSampler:
             if self.edge_normal is not None and abs(d @ self.edge_normal) < 0.3:
                 # along the edge: the grasp centre on the middle of the overhang
                 n = self.edge_normal
-                point = point + n * (0.5 * (self.edge_line + self.edge_outer) - point @ n)
+                point = point + n * ((self.overhang_centre - point) @ n)
         point = point + offset * extent * third
         T = np.eye(4)
         T[:3, :3] = R
@@ -358,13 +363,18 @@ class GraspSampler:
     # -- adaptation -------------------------------------------------------------------------
 
     def _distance(self, links: list[str] | None = None, limit: float = 0.5, table: bool = False) -> float:
+        if links is not None:
+            return min(self._link_distances(links, limit, table).values(), default=limit)
         w = self.world
         bodies = (self.body, w.table) if table else (self.body,)
-        if links is None:
-            rows = [c for b in bodies for c in w.closest_points(w.robot, b, limit)]
-        else:
-            rows = [c for b in bodies for n in links for c in w.closest_points(w.robot, b, limit, link_a=n)]
-        return min((c.distance for c in rows), default=limit)
+        return min((c.distance for b in bodies for c in w.closest_points(w.robot, b, limit)), default=limit)
+
+    def _link_distances(self, links: list[str], limit: float = 0.5, table: bool = False) -> dict[str, float]:
+        """Link -> its smallest distance to the object (and the table), ``limit`` when farther."""
+        w = self.world
+        bodies = (self.body, w.table) if table else (self.body,)
+        return {n: min((c.distance for b in bodies for c in w.closest_points(w.robot, b, limit, link_a=n)),
+                       default=limit) for n in links}
 
     def _ik(self, T: np.ndarray, seed: JointState, tries: int) -> JointState | None:
         res = self.world.arm_ik(self.world.hand.palm_link, T, seed=seed, max_tries=tries, rng=0, apply=True,
@@ -443,8 +453,9 @@ class GraspSampler:
         Joints of a finger are frozen from the base outwards: when a link touches the object, its
         own joint and every joint nearer the palm stop, the more distal ones keep closing
         (GraspIt-style breakaway), so that a finger wraps instead of stopping at its first touch.
-        A step that would push a link through the surface is undone; a finger whose step ends in
-        another finger or the palm is put back and stops.
+        A step that would push any link of the finger into the object or the table is bisected and
+        the finger stops there; a finger whose step ends in another finger or the palm is put back
+        and stops.
         """
         w = self.world
         q_open, q_closed = grasp.joints_open.as_map(), grasp.joints_closed.as_map()
@@ -464,7 +475,8 @@ class GraspSampler:
                 target = {j: q_open.get(j, prev[j]) + a * (q_closed.get(j, prev[j]) - q_open.get(j, prev[j]))
                           for j in free}
                 w.set_joints(target)
-                if self._distance(self.finger_links[name], 0.05, table=True) < -constants.MAX_PENETRATION:
+                dist = self._link_distances(self.finger_links[name], 0.05, table=True)
+                if min(dist.values()) < -constants.MAX_PENETRATION:
                     # the step pushes a link into the object or the table: bisect it, then the finger stops
                     lo, hi = 0.0, 1.0
                     for _ in range(BISECT_STEPS):
@@ -477,11 +489,8 @@ class GraspSampler:
                     w.set_joints({j: prev[j] + lo * (target[j] - prev[j]) for j in free})
                     frozen[name] = len(chain)
                     continue
-                for i in range(frozen[name], len(chain)):
-                    dist = self._distance(link_of[name][i], 0.05, table=True)
-                    if dist < -constants.MAX_PENETRATION:
-                        w.set_joints({j: prev[j] for j in chain[i:]})
-                    if dist <= CONTACT_TOL:
+                for i in range(frozen[name], len(chain)):  # nothing penetrates here: freeze at a touch
+                    if min(dist[n] for n in link_of[name][i]) <= CONTACT_TOL:
                         frozen[name] = i + 1
                         break
             # a finger stops at another finger (or the palm), never through it: one check per step

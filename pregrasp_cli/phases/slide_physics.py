@@ -249,15 +249,14 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
     """
     from pregrasp_cli.sim.free_hand import FreeHand, drop_robot, stiff_contacts
 
-    if world.robot == -1 and getattr(world, "_push_world", None) == world._p:
-        # a physics-only World left by an earlier push: empty it instead of rebuilding the robot (~40 ms)
+    if world.robot == -1:  # only a push drops the robot: the physics-only World of an earlier push
+        # (its contact settings still set): empty it instead of rebuilding the robot (~40 ms)
         for b in list(world.objects):
             world.remove_body(b)
     else:
         world.reset_simulation()
         drop_robot(world)
         stiff_contacts(world, ERP)
-        world._push_world = world._p
     body = world.add_object(mesh, mass, T_world_object, friction=friction, visual=False)
     fr = world.scene.friction
     g = float(np.linalg.norm(world.scene.gravity))
