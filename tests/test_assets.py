@@ -160,7 +160,8 @@ def test_real_pybullet_data_meshes_load(rel):
 
 
 def test_missing_mesh_file(tmp_path):
-    expect_error(assets.load_object, tmp_path / "nope.obj", match="not found", file=tmp_path / "nope.obj")
+    err = expect_error(assets.load_object, tmp_path / "nope.obj", match="not found", file=tmp_path / "nope.obj")
+    assert "\n" not in str(err)  # one line
 
 
 @pytest.mark.parametrize("ext, content", [("glb", b"NOTGLTF\x00garbage" * 4), ("stl", b"\x00\x01" * 7)])
@@ -176,7 +177,8 @@ def test_unreadable_mesh_is_wrapped_and_silent(tmp_path, capfd, ext, content):
 def test_unknown_extension(tmp_path):
     path = tmp_path / "thing.txt"
     path.write_text("hello")
-    expect_error(assets.load_object, path, mass=1.0, match="not a mesh file", file=path)
+    err = expect_error(assets.load_object, path, mass=1.0, match="not a mesh file", file=path)
+    assert "\n" not in str(err)  # one line
 
 
 @pytest.mark.parametrize(
@@ -319,17 +321,20 @@ def test_bad_scene_fields(tmp_path, edit, field, match):
     data = scene_data()
     edit(data)
     path = write_scene(tmp_path, data)
-    expect_error(assets.load_scene, path, match=match, field=field, file=path)
+    err = expect_error(assets.load_scene, path, match=match, field=field, file=path)
+    assert field in str(err) and "\n" not in str(err)  # the field named, on one line
 
 
 @pytest.mark.parametrize("text, match", [("- a\n- b\n", "must be a mapping"), ("table: {size: [1, 2\n", "invalid YAML at line")])
 def test_scene_not_mapping_or_bad_syntax(tmp_path, text, match):
     path = write_scene(tmp_path, text)
-    expect_error(assets.load_scene, path, match=match, file=path)
+    err = expect_error(assets.load_scene, path, match=match, file=path)
+    assert "\n" not in str(err)  # one line
 
 
 def test_missing_scene(tmp_path):
-    expect_error(assets.load_scene, tmp_path / "none.yaml", match="scene not found", file=tmp_path / "none.yaml")
+    err = expect_error(assets.load_scene, tmp_path / "none.yaml", match="scene not found", file=tmp_path / "none.yaml")
+    assert "\n" not in str(err)  # one line
 
 
 def test_relative_arm_path_resolved_against_scene(tmp_path):
