@@ -403,3 +403,12 @@ def test_a_lift_passes_only_when_every_shifted_lift_holds(monkeypatch):
     limit = 0.006  # the second shifted lift slips: the test fails there and stops
     r = GL.lift_test(None, None, None, None, None)
     assert not r.passed and r.object_displacement == 0.007 and len(runs) == 2
+
+
+def test_a_lift_fails_when_the_object_turns_in_the_hand_even_if_its_centre_stays():
+    from pregrasp_cli.phases import grasp_lift as GL
+
+    assert GL.lift_verdict(0.007, np.radians(5.0), 0.1) == "held"
+    assert "turned 17.0 deg" in GL.lift_verdict(0.007, np.radians(17.0), 0.1)
+    assert "moved 0.012 m" in GL.lift_verdict(0.012, 0.0, 0.1)
+    assert "did not lift" in GL.lift_verdict(0.0, 0.0, 0.05)

@@ -5,8 +5,9 @@ the result depends on nothing tried before): the robot is set to the grasp confi
 fingers squeeze with bounded joint torques (position control towards a target beyond the contact
 configuration, with a force limit = the torque bound), the arm lifts the palm by ``LIFT_HEIGHT``
 along world z (joint-space interpolation between two IK solutions, position control) and holds for
-``HOLD_TIME``. The test passes when the object's pose in the palm frame moved less than
-``MAX_DISPLACEMENT`` between the end of the squeeze and the end of the hold, and the object rose.
+``HOLD_TIME``. The test passes when, in the palm frame, the object's centre of mass moved less
+than ``MAX_DISPLACEMENT`` and the object turned less than ``MAX_ROTATION`` between the end of the
+squeeze and the end of the hold, and the object rose.
 During squeeze and lift the hand links and the object use anchored (static) friction
 (:func:`grasp_contact_model`, ``sim/contact.py``); the friction coefficients stay the scene's, and
 the contact model is undone afterwards so that the World's other users see the default one.
@@ -27,7 +28,11 @@ LIFT_HEIGHT = 0.10  # m
 HOLD_TIME = 1.0  # s
 SQUEEZE_TIME = 0.5  # s (0.25 s left fingers still closing when the lift began; measured, see ANCHOR)
 LIFT_TIME = 0.5  # s
-MAX_DISPLACEMENT = 0.01  # m
+MAX_DISPLACEMENT = 0.01  # m, of the object's centre of mass in the palm frame
+#: The object's rotation in the palm frame may not exceed this either (rad): "stays within 1 cm of
+#: its pose in the hand" is about its orientation too (a bat that swings 17 deg in the hand while
+#: its centre of mass moves 7 mm is not held). 10 deg is the slide's up-axis tolerance.
+MAX_ROTATION = float(np.radians(10.0))
 FINGER_TORQUE = 0.8  # N m per hand joint (0.3-1.0 held in the measured prototype)
 SQUEEZE = 1.5  # rad beyond the contact configuration, towards joints_closed (the motors stall on the object)
 #: Shadow Hand E joint efforts (N m, sr_description) by joint-name suffix; fingers are 2 N m.
@@ -77,6 +82,7 @@ class LiftResult:
                 "object_rotation": self.object_rotation, "object_rise": self.object_rise,
                 "hand_rise": self.hand_rise, "finger_torque": self.finger_torque,
                 "lift_height": LIFT_HEIGHT, "hold_time": HOLD_TIME, "max_displacement": MAX_DISPLACEMENT,
+                "max_rotation": MAX_ROTATION,
                 "reason": self.reason}
 
 
@@ -220,9 +226,12 @@ def _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finge
     n_lift = int(round(LIFT_TIME / TIME_STEP))
     n_hold = int(round(HOLD_TIME / TIME_STEP))
 
+    com = np.r_[world.objects[body].T_link_com[:3, 3], 1.0]  # centre of mass, object frame
+    com0 = (T_palm_obj0 @ com)[:3]
+
     def slipped() -> float:
         T = invert(world.link_pose(palm)) @ pose_to_matrix(world.object_pose(body))
-        return float(np.linalg.norm(T[:3, 3] - T_palm_obj0[:3, 3]))
+        return float(np.linalg.norm((T @ com)[:3] - com0))
 
     aborted = False
     for k in range(1, n_lift + n_hold + 1):
@@ -236,16 +245,23 @@ def _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finge
     T_palm = world.link_pose(palm)
     T_obj = pose_to_matrix(world.object_pose(body))
     T_palm_obj = invert(T_palm) @ T_obj
-    disp = float(np.linalg.norm(T_palm_obj[:3, 3] - T_palm_obj0[:3, 3]))
+    disp = float(np.linalg.norm((T_palm_obj @ com)[:3] - com0))
     rot = float(rotation_angle(T_palm_obj[:3, :3], T_palm_obj0[:3, :3]))
     obj_rise = float(T_obj[2, 3] - T_obj_start[2, 3])
     hand_rise = float(T_palm[2, 3] - T_palm0[2, 3])
-    if aborted:
-        reason = f"object moved {disp:.3f} m in the hand (> {MAX_DISPLACEMENT} m; stopped early)"
-    elif hand_rise < 0.8 * LIFT_HEIGHT:
-        reason = f"the arm did not lift the hand (rose {hand_rise:.3f} m)"
-    elif disp > MAX_DISPLACEMENT:
-        reason = f"object moved {disp:.3f} m in the hand (> {MAX_DISPLACEMENT} m)"
-    else:
-        reason = "held"
+    reason = lift_verdict(disp, rot, hand_rise, aborted)
     return LiftResult(reason == "held", disp, rot, obj_rise, hand_rise, float(finger_torque), reason)
+
+
+def lift_verdict(displacement: float, rotation: float, hand_rise: float, aborted: bool = False) -> str:
+    """``"held"``, or why a lift failed: the object's slip in the palm frame (m, rad) and how far the
+    hand rose (m)."""
+    if aborted:
+        return f"object moved {displacement:.3f} m in the hand (> {MAX_DISPLACEMENT} m; stopped early)"
+    if hand_rise < 0.8 * LIFT_HEIGHT:
+        return f"the arm did not lift the hand (rose {hand_rise:.3f} m)"
+    if displacement > MAX_DISPLACEMENT:
+        return f"object moved {displacement:.3f} m in the hand (> {MAX_DISPLACEMENT} m)"
+    if rotation > MAX_ROTATION:
+        return f"object turned {np.degrees(rotation):.1f} deg in the hand (> {np.degrees(MAX_ROTATION):.0f} deg)"
+    return "held"

@@ -310,7 +310,7 @@ def check_grasp_epsilon(ctx: _Ctx) -> Check:
 
 def check_grasp_lift(ctx: _Ctx) -> Check:
     """Re-run the lift test from the recorded grasp on a fresh World."""
-    from pregrasp_cli.phases.grasp_lift import FINGER_TORQUE, MAX_DISPLACEMENT, lift_test
+    from pregrasp_cli.phases.grasp_lift import FINGER_TORQUE, MAX_DISPLACEMENT, MAX_ROTATION, lift_test
 
     g = ctx.plan["grasp"]
     if ctx.store is None:
@@ -328,10 +328,12 @@ def check_grasp_lift(ctx: _Ctx) -> Check:
     with _world(ctx) as world, silence_stdout():
         r = lift_test(world, ctx.trial.obj, matrix_to_pose(T_obj), grasp, joints, finger_torque=torque,
                       seed=int(ctx.plan.get("seed", 0)))
-    value = {"passed": r.passed, "object_displacement": r.object_displacement, "object_rise": r.object_rise,
+    value = {"passed": r.passed, "object_displacement": r.object_displacement,
+             "object_rotation": r.object_rotation, "object_rise": r.object_rise,
              "hand_rise": r.hand_rise, "recorded_passed": recorded.get("passed"),
              "recorded_displacement": recorded.get("object_displacement")}
-    return Check("grasp.lift", PASS if r.passed else FAIL, value, {"max_displacement": MAX_DISPLACEMENT},
+    return Check("grasp.lift", PASS if r.passed else FAIL, value, {"max_displacement": MAX_DISPLACEMENT,
+                                                                   "max_rotation": MAX_ROTATION},
                  "grasp_lift.lift_test on a fresh World", "" if r.passed else r.reason)
 
 
