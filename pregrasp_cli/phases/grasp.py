@@ -28,7 +28,7 @@ from pregrasp_cli.geometry import matrix_to_pose, region_polygon_world
 from pregrasp_cli.model import GraspType, Pose
 from pregrasp_cli.phases.context import Trial
 from pregrasp_cli.phases.grasp_lift import FINGER_TORQUE, lift_test
-from pregrasp_cli.phases.grasp_sampling import GraspSample, GraspSampler, sample_specs
+from pregrasp_cli.phases.grasp_sampling import GraspSample, GraspSampler
 from pregrasp_cli.phases.poses import arm_ready
 from pregrasp_cli.quality import DEFAULT_MU, evaluate_grasp
 from pregrasp_cli.sim import silence_stdout
@@ -175,7 +175,7 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
     entry["refinements"] = level
     with silence_stdout():  # pybullet warns on the C-level stdout (non-unit joint axes)
         world.restore(state[0])
-        specs = sample_specs(level, sampler.n_directions(grasp, level))
+        specs = sampler.specs(grasp, level)
     spent0, t0 = entry["seconds"], time.perf_counter()
     for start in range(0, len(specs), BATCH):
         if time_cap is not None and spent0 + time.perf_counter() - t0 > time_cap:

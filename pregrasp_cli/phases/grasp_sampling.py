@@ -38,7 +38,9 @@ import numpy as np
 from pregrasp_cli import constants
 from pregrasp_cli.geometry import canonical_frame, pose_to_matrix, project_to_surface
 from pregrasp_cli.model import Contact, GraspType, JointState, Pose
+from pregrasp_cli.phases.grasp_contacts import HullSet, link_cores, link_region, region_contacts
 from pregrasp_cli.phases.grasp_frame import GraspFrame, grasp_frame
+from pregrasp_cli.phases.grasp_rays import RAYS_PER_LEVEL, Ray, surface_rays
 from pregrasp_cli.quality import GraspQuality, evaluate_grasp
 
 # -- sampling ---------------------------------------------------------------------------------
@@ -54,6 +56,8 @@ BISECT_STEPS = 4
 #: Contacts closer than this on the same link are merged (m).
 CONTACT_MERGE = 0.004
 MAX_APPROACH_STEPS = 40
+#: Rate a link lying on the object by its whole contact region (:mod:`.grasp_contacts`), not one point.
+CONTACT_REGIONS = True
 #: An object sticking out this far (m) over a table edge is grasped from that edge first.
 EDGE_OVERHANG = 0.01
 #: From the side, the grasp centre is aimed this far (m) into the object's near face; the hand
@@ -171,6 +175,12 @@ class GraspSampler:
         # grasp type -> its (approach, closing) pairs and how many come before the mirrored approach
         self._closings: dict[str, tuple[list[tuple[np.ndarray, np.ndarray]], int]] = {}
         self.edge_normal, self.overhang_vertices, self.overhang_centre = self._edge()
+        info = world.objects.get(body)
+        self.hulls = (HullSet.of_object(mesh, info.collision, info.decomposition)
+                      if CONTACT_REGIONS and mesh is not None and info is not None else None)
+        self._cores: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._rays: dict[int, list[Ray]] = {}
+        self._last_start: JointState | None = None  # arm joints of the last start pose reached
 
     # -- links ------------------------------------------------------------------------------
 
@@ -360,6 +370,31 @@ class GraspSampler:
         T[:3, 3] = point - R @ fr.centre
         return T
 
+    def specs(self, grasp: GraspType, level: int) -> list:
+        """What one refinement ``level`` tries, in order: the template approaches
+        (:func:`sample_specs`), then at level 2 the surface rays of :mod:`.grasp_rays` (a
+        ``palm`` template with the true mesh known)."""
+        out: list = sample_specs(level, self.n_directions(grasp, level))
+        if grasp.hand_approach == "palm" and self.mesh is not None:
+            out += self.rays(min(int(level), max(RAYS_PER_LEVEL)))
+        return out
+
+    def rays(self, level: int) -> list[Ray]:
+        """The surface rays of ``level`` (cached; none below level 1)."""
+        if level not in self._rays:
+            n = RAYS_PER_LEVEL.get(level)
+            top = float(self.world.scene.table.height)
+            self._rays[level] = [] if n is None else surface_rays(self.mesh, self.T_world_object, top, *n)
+        return self._rays[level]
+
+    def ray_pose(self, grasp: GraspType, ray: Ray) -> np.ndarray:
+        """(4, 4) palm pose with the grasp centre ``GRASP_DEPTH`` inside the surface along the ray."""
+        fr = self.frame(grasp)
+        T = np.eye(4)
+        T[:3, :3] = fr.rotation_to(ray.closing, ray.approach)
+        T[:3, 3] = ray.point + GRASP_DEPTH * ray.approach - T[:3, :3] @ fr.centre
+        return T
+
     # -- adaptation -------------------------------------------------------------------------
 
     def _distance(self, links: list[str] | None = None, limit: float = 0.5, table: bool = False) -> float:
@@ -384,9 +419,15 @@ class GraspSampler:
     def adapt(self, grasp: GraspType, level: int, index: int, spec) -> GraspSample:
         """Approach, close the fingers, collect contacts, check collisions and rate one sample."""
         w = self.world
-        k, swing, pitch, offset = spec
-        approach, closing = self.directions(grasp)[k]
-        T_goal = self.target_pose(grasp, closing, swing, pitch, offset, approach)
+        ray = spec if isinstance(spec, Ray) else None
+        if ray is not None:
+            k, swing, pitch, offset = -1, 0.0, 0.0, 0.0
+            approach, closing = ray.approach, ray.closing
+            T_goal = self.ray_pose(grasp, ray)
+        else:
+            k, swing, pitch, offset = spec
+            approach, closing = self.directions(grasp)[k]
+            T_goal = self.target_pose(grasp, closing, swing, pitch, offset, approach)
         d = T_goal[:3, :3] @ self.frame(grasp).approach
         if grasp.hand_approach == "fingers":  # the palm comes down onto the top, the thumb clear below
             d = -(T_goal[:3, :3] @ self.frame(grasp).closing)
@@ -397,6 +438,10 @@ class GraspSampler:
                              approach_world=tuple(float(x) for x in approach))
         w.set_joints(grasp.joints_open)
         q_arm = self._ik(T, self.arm_seed, 3)
+        if q_arm is None and self._last_start is not None:  # neighbouring samples: the last reached start pose
+            q_arm = self._ik(T, self._last_start, 1)
+        if q_arm is not None:
+            self._last_start = q_arm
         if q_arm is None:
             sample.reason = "start pose unreachable"
             return sample
@@ -404,7 +449,7 @@ class GraspSampler:
             sample.reason = "start pose in collision"
             return sample
         travel = 0.0
-        limit = STANDOFF + (2 * self.radius if abs(d[2]) < 0.7 else 0.0)
+        limit = STANDOFF + (2 * self.radius if abs(d[2]) < 0.7 or ray is not None else 0.0)
         for _ in range(MAX_APPROACH_STEPS):
             dist = self._distance(self.hand_links, table=True)
             if dist <= CONTACT_TOL or travel >= limit - 1e-9:
@@ -528,15 +573,26 @@ class GraspSampler:
         return [names[i] for i in links]
 
     def contacts(self) -> list[Contact]:
-        """Hand links within the contact tolerance of the object: merged closest points (world)."""
+        """Hand links within the contact tolerance of the object: merged closest points (world), and
+        the extreme points of each touching link's contact region (:mod:`.grasp_contacts`)."""
         w = self.world
         out: list[Contact] = []
         for name in self.hand_links:
             rows = [c for c in w.closest_points(w.robot, self.body, CONTACT_TOL + 1e-3, link_a=name)
                     if c.distance <= CONTACT_TOL]
+            if rows and self.hulls is not None:
+                rows += self._region(name)
             kept: list[Contact] = []
             for c in sorted(rows, key=lambda c: c.distance):
                 if all(np.linalg.norm(np.subtract(c.position, k.position)) > CONTACT_MERGE for k in kept):
                     kept.append(c)
             out.extend(kept)
         return out
+
+    def _region(self, link: str) -> list[Contact]:
+        """Extreme points of ``link``'s contact region on the object."""
+        if link not in self._cores:
+            self._cores[link] = link_cores(self.world.link_shapes(link))
+        points, normals = link_region(self._cores[link], self.world.link_pose(link), self.T_world_object,
+                                      self.hulls, CONTACT_TOL, self.mesh, self.surface_tolerance)
+        return region_contacts(link, points, normals)

@@ -76,6 +76,7 @@ class ObjectInfo:
     collision: str  # "convex" | "vhacd" | "convex_fallback"
     hulls: int
     mesh_sha256: str | None
+    decomposition: Path | None = None  # the convex decomposition's OBJ when collision == "vhacd"
 
 
 class World(DynamicsMixin, CollisionMixin):
@@ -422,7 +423,8 @@ class World(DynamicsMixin, CollisionMixin):
         p.changeDynamics(body, -1, collisionMargin=COLLISION_MARGIN)  # separate call (see _build)
         p.changeDynamics(body, -1, localInertiaDiagonal=props.principal_inertia.tolist(),
                          lateralFriction=1.0 if friction is None else float(friction))
-        self.objects[body] = ObjectInfo(name, float(mass), T_link_com, collision, hulls, mesh_sha256)
+        self.objects[body] = ObjectInfo(name, float(mass), T_link_com, collision, hulls, mesh_sha256,
+                                        path if collision == "vhacd" else None)
         return body
 
     def object_pose(self, body: int) -> Pose:
@@ -455,6 +457,23 @@ class World(DynamicsMixin, CollisionMixin):
         kw = {} if link_a is None else {"linkIndexA": self.link_id(link_a) if body_a == self.robot else int(link_a)}
         rows = self._p.getClosestPoints(body_a, body_b, float(max_distance), **kw)
         return [self._contact(r) for r in rows]
+
+    def link_shapes(self, link: str | int, body: int | None = None) -> list[tuple[str, tuple, np.ndarray]]:
+        """Collision shapes of a link: ``(kind, dims, T_link_shape)`` with kind ``box`` (dims: full
+        extents, m), ``sphere`` (radius), ``capsule`` / ``cylinder`` (length along the shape's z,
+        radius) or ``mesh`` (no dims); ``T_link_shape`` (4, 4) in the URDF link frame (pybullet
+        reports it in the link's inertial frame)."""
+        body = self.robot if body is None else body
+        index = self.link_id(link) if body == self.robot else int(link)
+        kinds = {pybullet.GEOM_BOX: "box", pybullet.GEOM_SPHERE: "sphere", pybullet.GEOM_CAPSULE: "capsule",
+                 pybullet.GEOM_CYLINDER: "cylinder"}
+        T_link_com = self._com_offset(body, index)
+        out = []
+        for row in self._p.getCollisionShapeData(body, index):
+            kind = kinds.get(row[2], "mesh")
+            dims = {"box": tuple(row[3]), "sphere": (row[3][0],), "mesh": ()}.get(kind, tuple(row[3][:2]))
+            out.append((kind, tuple(float(x) for x in dims), T_link_com @ make_transform(row[5], row[6])))
+        return out
 
     def link_contacts(self, link_names: Iterable[str], body: int,
                       tol: float = constants.CONTACT_DISTANCE) -> dict[str, Contact]:
