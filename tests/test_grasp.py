@@ -412,3 +412,29 @@ def test_a_lift_fails_when_the_object_turns_in_the_hand_even_if_its_centre_stays
     assert "turned 17.0 deg" in GL.lift_verdict(0.007, np.radians(17.0), 0.1)
     assert "moved 0.012 m" in GL.lift_verdict(0.012, 0.0, 0.1)
     assert "did not lift" in GL.lift_verdict(0.0, 0.0, 0.05)
+
+
+def test_a_good_sample_that_fails_its_lift_does_not_skip_the_rest_of_its_batch(monkeypatch):
+    """A batch ends early at a good stable sample; the next batch starts right after it."""
+    from types import SimpleNamespace
+
+    from pregrasp_cli.phases import grasp as G
+
+    seen = []
+
+    class Sampler:
+        def specs(self, grasp, level):
+            return list(range(10))
+
+        def adapt(self, grasp, level, index, spec):
+            seen.append(index)
+            good = index in (0, 7)
+            quality = SimpleNamespace(force_closure=good, epsilon_l1=0.5 if good else 0.0)
+            return SimpleNamespace(stable=good, epsilon=0.5 if good else 0.0, reason="x", quality=quality, joints=None)
+
+    world = SimpleNamespace(restore=lambda _id: None)
+    monkeypatch.setattr(G, "lift_test", lambda *a, **k: SimpleNamespace(passed=False, reason="slipped"))
+    entry = {"seconds": 0.0, "samples": 0, "stable": 0, "lifts": 0}
+    out = G._plan_level(world, Sampler(), (0, 1), SimpleNamespace(obj=None), None, None, 1, entry, {},
+                        seed=0, mu=0.5, finger_torque=0.8, time_cap=None)
+    assert out is None and seen == list(range(10)) and entry["lifts"] == 2

@@ -177,7 +177,8 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
         world.restore(state[0])
         specs = sampler.specs(grasp, level)
     spent0, t0 = entry["seconds"], time.perf_counter()
-    for start in range(0, len(specs), BATCH):
+    start = 0
+    while start < len(specs):
         if time_cap is not None and spent0 + time.perf_counter() - t0 > time_cap:
             reasons[f"time cap {time_cap:g} s"] = 1
             entry["capped"] = True
@@ -188,7 +189,8 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
             for i, spec in enumerate(specs[start:start + BATCH]):
                 batch.append(sampler.adapt(grasp, level, start + i, spec))
                 if batch[-1].stable and batch[-1].epsilon >= GOOD_EPSILON:
-                    break  # good enough to lift-test now
+                    break  # good enough to lift-test now; the next batch goes on from the next sample
+        start += len(batch)
         entry["samples"] += len(batch)
         for s in batch:
             key = s.reason.split(":")[0]
