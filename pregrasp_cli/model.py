@@ -344,6 +344,9 @@ class GraspType(Record):
     palm in the object's canonical frame. ``hand_approach`` says which hand axis moves along it:
     ``palm`` (the palm normal, as in a wrap or a pinch from above) or ``fingers`` (the hand slides
     in along its extended fingers, as under the overhang of a flat object at the table edge).
+    ``squeeze`` names the digits that squeeze in the lift test (empty: every digit); the others
+    hold their contact configuration, as the fingers lying on a flat object do while the thumb
+    presses it up against them.
     """
 
     name: str
@@ -359,10 +362,12 @@ class GraspType(Record):
     source: str = ""
     description: str = ""
     hand_approach: str = "palm"
+    squeeze: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         _check(self.grasp_kind in ("power", "precision", "intermediate"), "grasp_kind", "must be power, precision or intermediate")
         _check(self.hand_approach in ("palm", "fingers"), "hand_approach", "must be palm or fingers")
+        object.__setattr__(self, "squeeze", tuple(str(d) for d in self.squeeze))
         object.__setattr__(self, "approach", _unit(self.approach, "approach"))
 
 

@@ -356,9 +356,9 @@ def build() -> list[tuple[str, object]]:
 
 
 def grasp(name, category, taxonomy, kind, open_, closed, approach, regions, description, bimanual=False,
-          hand_approach="palm"):
+          hand_approach="palm", squeeze=()):
     return GraspType(name, category, taxonomy, kind, HAND, open_, closed, tuple(approach), bimanual,
-                     tuple(regions), SOURCE, description, hand_approach)
+                     tuple(regions), SOURCE, description, hand_approach, tuple(squeeze))
 
 
 def grasp_types() -> list[GraspType]:
@@ -432,13 +432,16 @@ def grasp_types() -> list[GraspType]:
               "Lifts: flat."),
         grasp("edge_pinch", "flat", f"{FEIX}: Parallel Extension, taken at the table edge (pre-grasp sliding, "
               "Kappler et al.)", "precision",
-              hand(ff=(0.0, 0.3, 0.0), mf=(0.0, 0.3, 0.0), rf=(0.0, 0.3, 0.0), lf=(0.1, 0.0, 0.3, 0.0),
-                   th=(0.0, 1.2, 0.0, 0.0, 0.0)),
-              hand(ff=(0.0, 1.0, 0.4), mf=(0.0, 1.0, 0.4), rf=(0.0, 1.0, 0.4), lf=(0.1, 0.0, 1.0, 0.4),
-                   th=(0.6, 1.2, 0.2, 0.5, 0.8)),
+              # a flat hand: straight fingers; the thumb open beside the index knuckle and below the finger
+              # pads, closed with its tip under the index-middle knuckles (finger IK on the hand)
+              hand(ff=(0.0, 0.0, 0.0), mf=(0.0, 0.0, 0.0), rf=(0.0, 0.0, 0.0), lf=(0.0, 0.0, 0.0, 0.0),
+                   th=(-0.701, 0.199, -0.204, 0.098, 0.799)),
+              hand(ff=(0.0, 0.3, 0.2), mf=(0.0, 0.3, 0.2), rf=(0.0, 0.3, 0.2), lf=(0.0, 0.0, 0.3, 0.2),
+                   th=(0.484, 0.734, -0.103, 0.698, 1.254)),
               (-1.0, 0.0, 0.0), ["flat_slide_to_edge"],
-              "Extended fingers on top of the overhang, thumb swinging in under it from beside the edge: "
-              "the only lift for objects too thin to pinch on the table. Lifts: flat.", hand_approach="fingers"),
+              "Flat hand on top of the overhang, the thumb swinging in under it below the knuckles; only the "
+              "thumb squeezes, the palm and the fingers hold the object against it: the only lift for objects "
+              "too thin to pinch on the table. Lifts: flat.", hand_approach="fingers", squeeze=("th",)),
         grasp("bimanual_side_squeeze", "heavy_box", "bimanual; outside the single-hand taxonomies of "
               f"{FEIX} and {CUTKOSKY} (method.md Part C item 10)", "power",
               hand(ff=(0.0, 0.1, 0.05), mf=(0.0, 0.1, 0.05), rf=(0.0, 0.1, 0.05), lf=(0.0, 0.0, 0.1, 0.05),

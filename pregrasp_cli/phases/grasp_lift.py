@@ -51,6 +51,10 @@ def torque_bounds(hand_joints, finger_torque: float) -> dict[str, float]:
         out[n] = effort if short.startswith("WR") else float(finger_torque) * effort / FINGER_EFFORT
     return out
 ARM_FORCE = 500.0  # N m per arm joint
+#: Horizontal moves (m) away from the arm's base axis tried with the 0.10 m rise, in order: straight
+#: up first; where that is out of reach (an arm folded to reach close to its own base runs its elbow
+#: into the joint limit after 7-8 cm), up and 5 cm away. The object rises LIFT_HEIGHT either way.
+LIFT_AWAY = (0.0, 0.05)
 #: Contact model during the lift (pregrasp_cli.sim.contact): anchored (static) friction on the hand
 #: links and the object (coefficients unchanged); optional spinning friction (m) on the fingertips,
 #: the soft-finger torsion of quality.py. Measured on 16 recorded lift candidates (bench_grasp
@@ -76,23 +80,27 @@ class LiftResult:
     hand_rise: float
     finger_torque: float
     reason: str
+    hand_away: float = 0.0  # m the hand moved horizontally during the lift (LIFT_AWAY)
 
     def to_dict(self) -> dict:
         return {"passed": self.passed, "object_displacement": self.object_displacement,
                 "object_rotation": self.object_rotation, "object_rise": self.object_rise,
                 "hand_rise": self.hand_rise, "finger_torque": self.finger_torque,
                 "lift_height": LIFT_HEIGHT, "hold_time": HOLD_TIME, "max_displacement": MAX_DISPLACEMENT,
-                "max_rotation": MAX_ROTATION,
+                "max_rotation": MAX_ROTATION, "hand_away": self.hand_away,
                 "reason": self.reason}
 
 
-def squeeze_targets(grasp: GraspType, joints: JointState, hand_joints) -> dict[str, float]:
-    """Hand joint targets ``SQUEEZE`` rad beyond the grasp joints, along open -> closed."""
+def squeeze_targets(grasp: GraspType, joints: JointState, hand_joints, fingers=()) -> dict[str, float]:
+    """Hand joint targets ``SQUEEZE`` rad beyond the grasp joints, along open -> closed; the joints
+    of digits outside ``grasp.squeeze`` (when it names any; ``fingers``: the hand's FingerSpecs)
+    hold the grasp configuration."""
     q = joints.as_map()
     q_open, q_closed = grasp.joints_open.as_map(), grasp.joints_closed.as_map()
+    held = {j for f in fingers if grasp.squeeze and f.name not in grasp.squeeze for j in f.joints}
     out = {}
     for n in hand_joints:
-        direction = np.sign(q_closed.get(n, q[n]) - q_open.get(n, q[n]))
+        direction = 0.0 if n in held else np.sign(q_closed.get(n, q[n]) - q_open.get(n, q[n]))
         out[n] = q[n] + SQUEEZE * direction
     return out
 
@@ -199,10 +207,16 @@ def lift_once(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
     q = joints.as_map()
     q_arm0 = {n: q[n] for n in arm}
     T_palm0 = world.link_pose(palm)
-    T_lift = T_palm0.copy()
-    T_lift[2, 3] += LIFT_HEIGHT
-    ik = world.arm_ik(palm, T_lift, seed=JointState(tuple(arm), tuple(q_arm0.values())), max_tries=4, rng=seed)
-    if not ik.success:
+    away = T_palm0[:2, 3] - np.asarray(world.scene.robot.base_pose.position[:2], dtype=float)
+    away = away / max(float(np.linalg.norm(away)), 1e-9)  # horizontal, from the arm's base axis to the palm
+    for shift in LIFT_AWAY:
+        T_lift = T_palm0.copy()
+        T_lift[:2, 3] += shift * away
+        T_lift[2, 3] += LIFT_HEIGHT
+        ik = world.arm_ik(palm, T_lift, seed=JointState(tuple(arm), tuple(q_arm0.values())), max_tries=4, rng=seed)
+        if ik.success:
+            break
+    else:
         return LiftResult(False, float("nan"), float("nan"), 0.0, 0.0, finger_torque,
                           f"lifted pose unreachable: {ik.reason}")
     q_arm1 = ik.joints.as_map()
@@ -219,7 +233,7 @@ def _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finge
     palm = world.hand.palm_link
     arm, hand = world.arm_joint_names, world.hand_joint_names
     world.drive_joints(q_arm0, ARM_FORCE)
-    world.drive_joints(squeeze_targets(grasp, joints, hand), torque_bounds(hand, finger_torque))
+    world.drive_joints(squeeze_targets(grasp, joints, hand, world.hand.fingers), torque_bounds(hand, finger_torque))
     world.step(int(round(SQUEEZE_TIME / TIME_STEP)))
     T_obj_start = pose_to_matrix(world.object_pose(body))
     T_palm_obj0 = invert(world.link_pose(palm)) @ T_obj_start
@@ -250,7 +264,8 @@ def _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finge
     obj_rise = float(T_obj[2, 3] - T_obj_start[2, 3])
     hand_rise = float(T_palm[2, 3] - T_palm0[2, 3])
     reason = lift_verdict(disp, rot, hand_rise, aborted)
-    return LiftResult(reason == "held", disp, rot, obj_rise, hand_rise, float(finger_torque), reason)
+    away = float(np.linalg.norm(T_palm[:2, 3] - T_palm0[:2, 3]))
+    return LiftResult(reason == "held", disp, rot, obj_rise, hand_rise, float(finger_torque), reason, away)
 
 
 def lift_verdict(displacement: float, rotation: float, hand_rise: float, aborted: bool = False) -> str:

@@ -38,6 +38,7 @@ import numpy as np
 from pregrasp_cli import constants
 from pregrasp_cli.geometry import canonical_frame, pose_to_matrix, project_to_surface
 from pregrasp_cli.model import Contact, GraspType, JointState, Pose
+from pregrasp_cli.phases.grasp_closing import CONTACT_TOL, FingerClosing
 from pregrasp_cli.phases.grasp_contacts import HullSet, link_cores, link_region, region_contacts
 from pregrasp_cli.phases.grasp_frame import GraspFrame, grasp_frame
 from pregrasp_cli.phases.grasp_rays import RAYS_PER_LEVEL, Ray, surface_rays
@@ -47,12 +48,6 @@ from pregrasp_cli.quality import GraspQuality, evaluate_grasp
 
 #: Distance (m) the hand starts back along the approach from its target pose.
 STANDOFF = 0.08
-#: Joint-space steps of the finger-closing trajectory.
-CLOSE_STEPS = 16
-#: A link closer than this touches (method.md Part C item 3).
-CONTACT_TOL = constants.CONTACT_DISTANCE
-#: Halvings of a closing step that would push a finger into the object or the table.
-BISECT_STEPS = 4
 #: Contacts closer than this on the same link are merged (m).
 CONTACT_MERGE = 0.004
 MAX_APPROACH_STEPS = 40
@@ -133,7 +128,7 @@ def sample_specs(level: int, n_closings: int) -> list[tuple[int, float, float, f
     return specs
 
 
-class GraspSampler:
+class GraspSampler(FingerClosing):
     """Samples and adapts one grasp type on a World whose object is ``body`` at ``object_pose``.
 
     Parameters
@@ -174,7 +169,7 @@ class GraspSampler:
         self._frames: dict[str, GraspFrame] = {}
         # grasp type -> its (approach, closing) pairs and how many come before the mirrored approach
         self._closings: dict[str, tuple[list[tuple[np.ndarray, np.ndarray]], int]] = {}
-        self.edge_normal, self.overhang_vertices, self.overhang_centre = self._edge()
+        self.edge_normal, self.overhang_vertices, self.overhang_centre, self.edge_line = self._edge()
         info = world.objects.get(body)
         self.hulls = (HullSet.of_object(mesh, info.collision, info.decomposition)
                       if CONTACT_REGIONS and mesh is not None and info is not None else None)
@@ -189,24 +184,6 @@ class GraspSampler:
         names = {i: n for n, i in w.link_index.items()}
         arm_idx = {w.joint_index[n] for n in w.arm_joint_names}
         return [names[i] for i in sorted(names) if i >= 0 and i not in arm_idx and i != w.flange]
-
-    def _finger_links(self) -> dict[str, list[str]]:
-        """Finger name -> its links (children of its joints, and links fixed below them)."""
-        w = self.world
-        names = {i: n for n, i in w.link_index.items()}
-        out = {}
-        for f in w.hand.fingers:
-            own = {w.joint_index[j] for j in f.joints}
-            links = set(own)
-            changed = True
-            while changed:
-                changed = False
-                for child, parent in w._parent.items():
-                    if parent in links and child not in links:
-                        links.add(child)
-                        changed = True
-            out[f.name] = [names[i] for i in sorted(links)]
-        return out
 
     # -- poses ------------------------------------------------------------------------------
 
@@ -251,6 +228,8 @@ class GraspSampler:
                 n, h = self.edge_normal, np.linalg.norm(d[:2])
                 along = np.cross((0.0, 0.0, 1.0), n)
                 edge = [-n * h, along * h, -along * h]
+                if grasp.hand_approach == "fingers":  # also from the table: palm inland, fingers outwards
+                    edge.append(n * h)
                 for v in edge:
                     v[2] = d[2]
                 out[:0] = [v / np.linalg.norm(v) for v in edge]
@@ -290,11 +269,11 @@ class GraspSampler:
         first = self.directions(grasp)[0][0] if self.directions(grasp) else None
         return [c for d, c in self.directions(grasp) if d is first]
 
-    def _edge(self) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+    def _edge(self) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None, float]:
         """The table edge the object overhangs most, by more than ``EDGE_OVERHANG``: its outward
-        horizontal normal (3,), the object's vertices beyond it (n, 3) and the overhang's centre (3,)
-        (halfway between the edge and the object's outermost point, at the box centre's height);
-        three Nones when the object overhangs no edge."""
+        horizontal normal (3,), the object's vertices beyond it (n, 3), the overhang's centre (3,)
+        (halfway between the edge and the object's outermost point, at the box centre's height) and
+        the edge's offset along the normal (m); Nones and 0 when the object overhangs no edge."""
         table = self.world.scene.table
         lo = np.asarray(table.center, dtype=float) - 0.5 * np.asarray(table.size[:2], dtype=float)
         hi = np.asarray(table.center, dtype=float) + 0.5 * np.asarray(table.size[:2], dtype=float)
@@ -303,7 +282,7 @@ class GraspSampler:
                   (float(np.max(lo[1] - xy[:, 1])), (0.0, -1.0)), (float(np.max(xy[:, 1] - hi[1])), (0.0, 1.0))]
         depth, normal = max(beyond)
         if depth <= EDGE_OVERHANG:
-            return None, None, None
+            return None, None, None, 0.0
         n = np.array([*normal, 0.0])
         outer = float(np.max(self.vertices_world @ n))
         edge = outer - depth
@@ -311,7 +290,7 @@ class GraspSampler:
         centre = overhang.mean(axis=0)
         centre = centre + n * (0.5 * (edge + outer) - centre @ n)
         centre[2] = self.box_center[2]
-        return n, overhang, centre
+        return n, overhang, centre, float(edge)
 
     def _closings_for(self, grasp: GraspType, d: np.ndarray) -> list[tuple[bool, float, float, np.ndarray]]:
         R = self.canonical.T_world_canonical[:3, :3]
@@ -354,9 +333,10 @@ class GraspSampler:
         point = self.box_center.copy()
         if grasp.hand_approach == "fingers":
             if self.edge_normal is not None:  # the thumb's closed tip under the middle of the overhang,
-                point = self.overhang_centre.copy()  # moved back until the fingertips end on the object
-                far = float(np.max(self.overhang_vertices @ d))
-                point = point + d * min(0.0, far - fr.reach - point @ d)
+                n = self.edge_normal  # clear of the table's edge face by the tip's radius
+                point = self.overhang_centre.copy()
+                clear = self.edge_line + self.world.hand.tip_radius + 0.001
+                point = point + n * max(0.0, clear - point @ n)
         elif abs(d[2]) < 0.7:  # from the side: aim at the near part (the overhang at a table edge)
             depth = float(np.abs(R_c.T @ d) @ self.canonical.dims) / 2
             point = point - d * max(0.0, depth - GRASP_DEPTH)
@@ -491,86 +471,6 @@ class GraspSampler:
         local = (points - self.T_world_object[:3, 3]) @ self.T_world_object[:3, :3]
         _, _, distance = project_to_surface(self.mesh, local)
         return float(np.max(distance))
-
-    def _close_fingers(self, grasp: GraspType) -> None:
-        """Close each finger along open -> closed; a joint stops once a link at or below it touches.
-
-        Joints of a finger are frozen from the base outwards: when a link touches the object, its
-        own joint and every joint nearer the palm stop, the more distal ones keep closing
-        (GraspIt-style breakaway), so that a finger wraps instead of stopping at its first touch.
-        A step that would push any link of the finger into the object or the table is bisected and
-        the finger stops there; a finger whose step ends in another finger or the palm is put back
-        and stops.
-        """
-        w = self.world
-        q_open, q_closed = grasp.joints_open.as_map(), grasp.joints_closed.as_map()
-        slaves = {c.joint for c in w.hand.couplings}
-        chains = {f.name: [j for j in f.joints if j not in slaves] for f in w.hand.fingers}
-        frozen = {name: 0 for name in chains}  # number of frozen joints from the base
-        link_of = {name: [self._links_below(j) for j in chain] for name, chain in chains.items()}
-        for k in range(1, CLOSE_STEPS + 1):
-            a = k / CLOSE_STEPS
-            before = {}
-            for name, chain in chains.items():
-                if frozen[name] >= len(chain):
-                    continue
-                free = chain[frozen[name]:]
-                prev = dict(zip(free, w.get_joints(free).positions))
-                before[name] = prev
-                target = {j: q_open.get(j, prev[j]) + a * (q_closed.get(j, prev[j]) - q_open.get(j, prev[j]))
-                          for j in free}
-                w.set_joints(target)
-                dist = self._link_distances(self.finger_links[name], 0.05, table=True)
-                if min(dist.values()) < -constants.MAX_PENETRATION:
-                    # the step pushes a link into the object or the table: bisect it, then the finger stops
-                    lo, hi = 0.0, 1.0
-                    for _ in range(BISECT_STEPS):
-                        mid = 0.5 * (lo + hi)
-                        w.set_joints({j: prev[j] + mid * (target[j] - prev[j]) for j in free})
-                        if self._distance(self.finger_links[name], 0.05, table=True) < -constants.MAX_PENETRATION:
-                            hi = mid
-                        else:
-                            lo = mid
-                    w.set_joints({j: prev[j] + lo * (target[j] - prev[j]) for j in free})
-                    frozen[name] = len(chain)
-                    continue
-                for i in range(frozen[name], len(chain)):  # nothing penetrates here: freeze at a touch
-                    if min(dist[n] for n in link_of[name][i]) <= CONTACT_TOL:
-                        frozen[name] = i + 1
-                        break
-            # a finger stops at another finger (or the palm), never through it: one check per step
-            for name in self._self_hit_fingers(before):
-                w.set_joints(before[name])
-                frozen[name] = len(chains[name])
-
-    def _self_hit(self, finger: str) -> bool:
-        """True if a link of ``finger`` penetrates another robot link (a finger, the palm) deeper than
-        ``MAX_PENETRATION`` (World.robot_collisions, other bodies excluded)."""
-        return finger in self._self_hit_fingers([finger])
-
-    def _self_hit_fingers(self, fingers) -> list[str]:
-        """The fingers among ``fingers`` with a link in self-collision (one collision query)."""
-        w = self.world
-        if not fingers:
-            return []
-        others = [b for b in w.bodies() if b != w.robot]
-        hit = {n for a, b, _ in w.robot_collisions(exclude=others) for n in (a, b)}
-        return [f for f in fingers if hit & set(self.finger_links[f])]
-
-    def _links_below(self, joint: str) -> list[str]:
-        """Links moved by ``joint`` only up to the next free joint (its own segment and fixed children)."""
-        w = self.world
-        names = {i: n for n, i in w.link_index.items()}
-        free = {w.joint_index[j] for j in w.hand_joint_names} - {w.joint_index[c.joint] for c in w.hand.couplings}
-        start = w.joint_index[joint]
-        links, todo = [start], [start]
-        while todo:
-            parent = todo.pop()
-            for child, par in w._parent.items():
-                if par == parent and child not in free:
-                    links.append(child)
-                    todo.append(child)
-        return [names[i] for i in links]
 
     def contacts(self) -> list[Contact]:
         """Hand links within the contact tolerance of the object: merged closest points (world), and

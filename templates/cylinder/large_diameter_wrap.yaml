@@ -23,3 +23,4 @@ final_regions: [cylinder_slide_to_reach]
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
 description: 'Palm and all fingers around a large cylinder from the side facing the robot. Lifts: cylinder.'
 hand_approach: palm
+squeeze: []

@@ -23,3 +23,4 @@ final_regions: [cylinder_slide_to_reach]
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
 description: 'Spread fingers and palm over the top of a squat cylinder (pot, tin). Lifts: cylinder.'
 hand_approach: palm
+squeeze: []

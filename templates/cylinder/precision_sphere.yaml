@@ -23,3 +23,4 @@ final_regions: [cylinder_slide_to_reach]
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
 description: 'Five fingertips around a lid or knob, palm clear of the object. Lifts: cylinder.'
 hand_approach: palm
+squeeze: []

@@ -24,3 +24,4 @@ source: hand-authored from the demonstrations described in method.md A2/A10; not
 description: 'Fist around a thin handle (a bat lying on the table), taken from above. Lifts: light_box,
   cylinder.'
 hand_approach: palm
+squeeze: []

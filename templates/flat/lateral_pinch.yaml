@@ -24,3 +24,4 @@ source: hand-authored from the demonstrations described in method.md A2/A10; not
 description: 'Key grip: the thumb pad presses the overhanging object against the side of the flexed index.
   Lifts: flat.'
 hand_approach: palm
+squeeze: []

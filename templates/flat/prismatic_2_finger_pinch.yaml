@@ -24,3 +24,4 @@ source: hand-authored from the demonstrations described in method.md A2/A10; not
 description: 'Thumb and index tips pinch the overhanging part of a flat object, or the sides of a small
   box. Lifts: flat, light_box.'
 hand_approach: palm
+squeeze: []

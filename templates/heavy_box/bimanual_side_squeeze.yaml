@@ -24,3 +24,4 @@ source: hand-authored from the demonstrations described in method.md A2/A10; not
 description: 'Two flat hands squeeze opposite side faces (this hand on +y, the other mirrored on -y) and
   lift by friction. Lifts: heavy_box.'
 hand_approach: palm
+squeeze: []

@@ -24,3 +24,4 @@ source: hand-authored from the demonstrations described in method.md A2/A10; not
 description: 'Both hands palm up under the overhanging part, fingers curling round the far edge. Lifts:
   heavy_box.'
 hand_approach: palm
+squeeze: []

@@ -24,3 +24,4 @@ source: hand-authored from the demonstrations described in method.md A2/A10; not
 description: 'Fingers over the top and thumb on the far face of a box or around a cylinder, palm in contact;
   at the table edge the thumb goes under the overhang. Lifts: light_box, heavy_box, cylinder.'
 hand_approach: palm
+squeeze: []

@@ -23,3 +23,4 @@ final_regions: [light_box_slide_to_reach]
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
 description: 'Thumb against index and middle tips across a box, from above. Lifts: light_box.'
 hand_approach: palm
+squeeze: []
