@@ -150,8 +150,12 @@ def test_stapler_in_its_final_region_is_grasped_and_lifted(store, trial):
         world.set_joints(JointState.from_dict(section["joints"]))
         others = [b for b in world.bodies() if b != world.robot]
         self_hits = world.robot_collisions(exclude=others)  # the arm planner refuses a goal in self-collision
+        grasp = store.grasp_types([section["grasp_type"]])[0]
+        again = lift_test(world, trial.obj, pose, grasp, JointState.from_dict(section["joints"]))
     finally:
         world.close()
+    # every lift runs on a fresh simulation: the planner's lift is the one a replay gets
+    assert again.to_dict() == section["lift_test"]
     assert section["success"] is True and section["force_closure"] is True
     assert section["lift_test"]["passed"] and section["lift_test"]["object_displacement"] <= 0.01
     assert section["epsilon"]["l1"] > 0 and len(section["contacts"]) >= 2
@@ -392,13 +396,13 @@ def test_a_lift_passes_only_when_every_shifted_lift_holds(monkeypatch):
 
     def fake(world, obj, pose, grasp, joints, *, finger_torque, seed, state, shift):
         runs.append(shift)
-        disp = {(0.0, 0.0, 0.0): 0.004, (1e-4, 0.0, 0.0): 0.007, (0.0, 1e-4, 0.0): 0.005}[tuple(shift)]
+        disp = {(0.0, 0.0, 0.0): 0.004, (1e-4, 0.0, 0.0): 0.007, (0.0, 1e-4, 0.0): 0.005}.get(tuple(shift), 0.003)
         return GL.LiftResult(disp <= limit, disp, 0.0, 0.1, 0.1, finger_torque, "held" if disp <= limit else "slipped")
 
     monkeypatch.setattr(GL, "lift_once", fake)
     limit = 0.01
     r = GL.lift_test(None, None, None, None, None)
-    assert r.passed and r.object_displacement == 0.007 and len(runs) == len(GL.PROBES) == 3
+    assert r.passed and r.object_displacement == 0.007 and len(runs) == len(GL.PROBES) == 5
     runs.clear()
     limit = 0.006  # the second shifted lift slips: the test fails there and stops
     r = GL.lift_test(None, None, None, None, None)
@@ -432,9 +436,10 @@ def test_a_good_sample_that_fails_its_lift_does_not_skip_the_rest_of_its_batch(m
             quality = SimpleNamespace(force_closure=good, epsilon_l1=0.5 if good else 0.0)
             return SimpleNamespace(stable=good, epsilon=0.5 if good else 0.0, reason="x", quality=quality, joints=None)
 
-    world = SimpleNamespace(restore=lambda _id: None)
+    world = SimpleNamespace(restore=lambda _id: None, snapshot=lambda: 0)
     monkeypatch.setattr(G, "lift_test", lambda *a, **k: SimpleNamespace(passed=False, reason="slipped"))
+    monkeypatch.setattr(G, "_setup", lambda *a: 1)  # the lift's fresh simulation is set up again
     entry = {"seconds": 0.0, "samples": 0, "stable": 0, "lifts": 0}
-    out = G._plan_level(world, Sampler(), (0, 1), SimpleNamespace(obj=None), None, None, 1, entry, {},
+    out = G._plan_level(world, Sampler(), [0, 1], SimpleNamespace(obj=None), None, None, 1, entry, {},
                         seed=0, mu=0.5, finger_torque=0.8, time_cap=None)
     assert out is None and seen == list(range(10)) and entry["lifts"] == 2

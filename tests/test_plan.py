@@ -140,6 +140,43 @@ def test_plan_trial_runs_every_phase_and_records_fallbacks(state):
     assert plan["plan"]["complete"] is True and plan["plan"]["mode"] == "pregrasp"
 
 
+def test_a_grasp_with_a_pregrasp_is_reached_by_a_path_to_it_and_its_own_approach(state):
+    """With ``pregrasp_joints`` the arm plans to the open-hand start pose, then the approach segment moves
+    the arm (hand open) and closes the hand, densely."""
+    from pregrasp_cli.model import JointState
+    from pregrasp_cli.phases.adapt import adapt_plan
+    from pregrasp_cli.phases.classify import classify_plan
+    from pregrasp_cli.phases.context import open_world, trial_from_plan
+
+    trial = P._trial(state, job("dictionary"))
+    adapted = adapt_plan(classify_plan(trial, state["classifier"]), "t", state["store"], pose_index=0)
+    cand = next(c for c in adapted["adapt"]["candidates"] if c["collision_free"])
+    trial = trial_from_plan(adapted, "t")
+    goal = JointState.from_dict(cand["joints"])
+    with open_world(trial) as world:
+        arm = set(world.arm_joint_names)
+        pre = goal.as_map()
+        for n in world.arm_joint_names[1:3]:
+            pre[n] -= 0.12  # the arm a little way back
+        for n in world.hand_joint_names:
+            pre[n] = 0.0 if world.within_limits({n: 0.0}) else pre[n]  # the hand open
+        grasp = {"joints": cand["joints"], "object_pose": adapted["object"]["pose_initial"],
+                 "pregrasp_joints": JointState(tuple(pre), tuple(pre.values())).to_dict()}
+        section, ok, why = P.plan_trajectory(world, trial, {}, grasp, seed=3)
+    assert ok, why
+    assert [s["name"] for s in section["segments"]] == ["home->pregrasp", "pregrasp->grasp", "grasp->lift"]
+    seg = section["segments"][1]
+    names = seg["waypoints"][0]["names"]
+    q = np.array([w["positions"] for w in seg["waypoints"]])
+    assert np.max(np.abs(np.diff(q, axis=0))) <= 0.05 + 1e-9 and seg["planner"]["algorithm"] == "approach"
+    assert np.allclose(q[0], [pre[n] for n in names]) and np.allclose(q[-1], [goal.as_map()[n] for n in names])
+    moving_arm = np.any(np.abs(np.diff(q[:, [i for i, n in enumerate(names) if n in arm]], axis=0)) > 1e-12, axis=1)
+    moving_hand = np.any(np.abs(np.diff(q[:, [i for i, n in enumerate(names) if n not in arm]], axis=0)) > 1e-12,
+                         axis=1)
+    assert not np.any(moving_arm & moving_hand)  # the arm arrives first, then the hand closes
+    assert np.argmax(moving_hand) > np.max(np.nonzero(moving_arm))
+
+
 def test_trajectory_segments_are_dense_inside_limits_and_collision_checked(state):
     """plan_trajectory from home to an adapted contact configuration and the lift."""
     from pregrasp_cli.model import JointState

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from pregrasp_cli.errors import InputError
+from pregrasp_cli.errors import InputError, SimulationError
 from pregrasp_cli.geometry import matrix_to_pose, region_polygon_world
 from pregrasp_cli.model import GraspType, Pose
 from pregrasp_cli.phases.context import Trial
@@ -115,7 +115,7 @@ def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], 
     winner = None
     if live:
         body = _setup(world, trial, object_pose)
-        state = world.snapshot()
+        state = [world.snapshot(), body]  # refreshed after every lift (a lift rebuilds the simulation)
         try:
             sampler = GraspSampler(world, body, object_pose, obj.mesh.vertices, obj.mesh.center_mass, mu,
                                    arm_ready(world), mesh=obj.mesh)
@@ -124,7 +124,7 @@ def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], 
                     if winner is not None or entry.get("capped"):
                         continue
                     t0 = time.perf_counter()
-                    winner = _plan_level(world, sampler, (state, body), trial, object_pose, grasp, level, entry,
+                    winner = _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry,
                                          reasons, seed=seed, mu=mu, finger_torque=finger_torque,
                                          time_cap=time_cap)
                     entry["seconds"] += time.perf_counter() - t0
@@ -134,7 +134,7 @@ def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], 
                 if winner is not None:
                     break
         finally:
-            world.discard(state)
+            world.discard(state[0])
         for grasp, entry, reasons in live:
             entry.pop("capped", None)
             if "reason" not in entry:
@@ -155,6 +155,8 @@ def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], 
                    hand_pose=matrix_to_pose(sample.hand_pose).to_dict(), joints=sample.joints.to_dict(),
                    contacts=_contact_dicts(sample), force_closure=q.force_closure,
                    epsilon=_quality_dict(q), lift_test=lift.to_dict(), sample=sample.describe())
+    if sample.pregrasp is not None:  # where the approach began: the arm planner's goal before the contact
+        section["pregrasp_joints"] = sample.pregrasp.to_dict()
     return section
 
 
@@ -171,8 +173,11 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
                 finger_torque, time_cap):
     """One refinement level of one grasp type; returns (sample, lift) or None.
 
-    The physics state with the object at rest (``state`` = (snapshot id, body)) is restored
-    before every batch and every lift test (pybullet-notes: snapshot once, restore many times).
+    The physics state with the object at rest (``state`` = [snapshot id, body]) is restored
+    before every batch (pybullet-notes: snapshot once, restore many times). Every lift test runs on a
+    fresh simulation, as ``pregrasp verify`` replays it: a restored snapshot keeps the motors' last
+    targets and forces, and the same lift then slipped 1.5 mm or 7.2 mm depending on what ran
+    before it. ``state`` is refreshed afterwards.
     """
     obj = trial.obj
     entry["refinements"] = level
@@ -202,9 +207,12 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
         entry["stable"] += len(stable)
         for s in stable[:MAX_LIFTS]:
             entry["lifts"] += 1
-            with silence_stdout():
-                lift = lift_test(world, obj, object_pose, grasp, s.joints, finger_torque=finger_torque,
-                                 seed=seed, state=state)
+            with silence_stdout():  # on a fresh simulation, as `pregrasp verify` replays it
+                lift = lift_test(world, obj, object_pose, grasp, s.joints, finger_torque=finger_torque, seed=seed)
+                body = _setup(world, trial, object_pose)
+            if body != state[1]:
+                raise SimulationError(f"the object came back as body {body}, not {state[1]}, after a lift")
+            state[0] = world.snapshot()
             if lift.passed:
                 # the full quality (with Linf) of the winner only: Linf costs 10-20 ms
                 s.quality = evaluate_grasp(s.contacts, mu=mu, center=sampler.center,

@@ -15,6 +15,7 @@ the contact model is undone afterwards so that the World's other users see the d
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,14 +81,14 @@ class LiftResult:
     hand_rise: float
     finger_torque: float
     reason: str
-    hand_away: float = 0.0  # m the hand moved horizontally during the lift (LIFT_AWAY)
+    lift_away: float = 0.0  # m: the commanded horizontal move away from the base axis (LIFT_AWAY)
 
     def to_dict(self) -> dict:
         return {"passed": self.passed, "object_displacement": self.object_displacement,
                 "object_rotation": self.object_rotation, "object_rise": self.object_rise,
                 "hand_rise": self.hand_rise, "finger_torque": self.finger_torque,
                 "lift_height": LIFT_HEIGHT, "hold_time": HOLD_TIME, "max_displacement": MAX_DISPLACEMENT,
-                "max_rotation": MAX_ROTATION, "hand_away": self.hand_away,
+                "max_rotation": MAX_ROTATION, "lift_away": self.lift_away,
                 "reason": self.reason}
 
 
@@ -149,7 +150,7 @@ def grasp_contact_model(world, body: int, *, anchor: bool | None = None, tip_spi
 #: is chaotic near the slip limit: the bundled bat's grasp slipped 5.9 mm, and 14.2 mm after a
 #: 1e-17 change of its quaternion (a plan file's round trip), so ``pregrasp verify`` could not
 #: reproduce it. The test passes only when every shifted lift holds; the worst one is reported.
-PROBES = ((0.0, 0.0, 0.0), (1e-4, 0.0, 0.0), (0.0, 1e-4, 0.0))
+PROBES = ((0.0, 0.0, 0.0), (1e-4, 0.0, 0.0), (0.0, 1e-4, 0.0), (-1e-4, 0.0, 0.0), (0.0, -1e-4, 0.0))
 
 
 def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointState, *,
@@ -209,9 +210,9 @@ def lift_once(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
     T_palm0 = world.link_pose(palm)
     away = T_palm0[:2, 3] - np.asarray(world.scene.robot.base_pose.position[:2], dtype=float)
     away = away / max(float(np.linalg.norm(away)), 1e-9)  # horizontal, from the arm's base axis to the palm
-    for shift in LIFT_AWAY:
+    for shift_away in LIFT_AWAY:
         T_lift = T_palm0.copy()
-        T_lift[:2, 3] += shift * away
+        T_lift[:2, 3] += shift_away * away
         T_lift[2, 3] += LIFT_HEIGHT
         ik = world.arm_ik(palm, T_lift, seed=JointState(tuple(arm), tuple(q_arm0.values())), max_tries=4, rng=seed)
         if ik.success:
@@ -223,9 +224,10 @@ def lift_once(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
     world.set_joints(joints)
     undo = grasp_contact_model(world, body)
     try:
-        return _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finger_torque)
+        r = _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finger_torque)
     finally:
         undo()
+    return dataclasses.replace(r, lift_away=float(shift_away))
 
 
 def _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finger_torque) -> LiftResult:
@@ -264,8 +266,7 @@ def _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finge
     obj_rise = float(T_obj[2, 3] - T_obj_start[2, 3])
     hand_rise = float(T_palm[2, 3] - T_palm0[2, 3])
     reason = lift_verdict(disp, rot, hand_rise, aborted)
-    away = float(np.linalg.norm(T_palm[:2, 3] - T_palm0[:2, 3]))
-    return LiftResult(reason == "held", disp, rot, obj_rise, hand_rise, float(finger_torque), reason, away)
+    return LiftResult(reason == "held", disp, rot, obj_rise, hand_rise, float(finger_torque), reason)
 
 
 def lift_verdict(displacement: float, rotation: float, hand_rise: float, aborted: bool = False) -> str:

@@ -86,6 +86,7 @@ class GraspSample:
     approach_world: tuple[float, float, float] = (0.0, 0.0, 0.0)
     surface_gap: float = 0.0  # m: largest distance of a contact from the true mesh surface
     surface_tolerance: float = constants.SURFACE_TOLERANCE
+    pregrasp: JointState | None = None  # arm at the start pose, hand at joints_open (the approach's start)
 
     @property
     def stable(self) -> bool:
@@ -428,6 +429,7 @@ class GraspSampler(FingerClosing):
         if self._distance(self.hand_links, 0.05, table=True) < -constants.MAX_PENETRATION:
             sample.reason = "start pose in collision"
             return sample
+        sample.pregrasp = w.get_joints()
         travel = 0.0
         limit = STANDOFF + (2 * self.radius if abs(d[2]) < 0.7 or ray is not None else 0.0)
         for _ in range(MAX_APPROACH_STEPS):

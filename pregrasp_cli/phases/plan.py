@@ -53,7 +53,7 @@ from pregrasp_cli.phases.plan_batch import default_workers, run_batch
 from pregrasp_cli.phases.plan_tables import experiment_table, summarise, table_csv
 from pregrasp_cli.phases.poses import select_pose
 from pregrasp_cli.phases.slide import choose_manipulation, finish_slide_plan, slide, slide_plan
-from pregrasp_cli.phases.trajectory import home_configuration, plan_lift, plan_segment
+from pregrasp_cli.phases.trajectory import home_configuration, plan_approach, plan_lift, plan_segment
 from pregrasp_cli.planio import advance, new_plan
 from pregrasp_cli.sim import silence_stdout
 
@@ -163,20 +163,35 @@ def plan_trajectory(world, trial, slide_section: dict, grasp_section: dict, *, s
             segments.append(_slide_segment(world, wps))
             world.set_object_pose(body, Pose.from_dict(slide_section["object_pose_final"]))
             world.set_joints(last)
-            segments.append(plan_segment(world, last, grasp_q, seed=seed, name="slide->grasp", object_body=body,
-                                         max_time=segment_time))
+            segments += _to_grasp(world, last, grasp_section, grasp_q, seed, "slide", body, segment_time)
         else:
-            segments.append(plan_segment(world, home, grasp_q, seed=seed, name="home->grasp", object_body=body,
-                                         max_time=segment_time))
+            segments += _to_grasp(world, home, grasp_section, grasp_q, seed, "home", body, segment_time)
         world.set_object_pose(body, Pose.from_dict(grasp_section["object_pose"]))
         world.set_joints(grasp_q)
-        segments.append(plan_lift(world, grasp_q, seed=seed, object_body=body))
+        away = float((grasp_section.get("lift_test") or {}).get("lift_away", 0.0))
+        segments.append(plan_lift(world, grasp_q, seed=seed, object_body=body, away=away))
     out = [s if isinstance(s, dict) else s.to_dict() for s in segments]
     section = {"segments": out, "home": home.to_dict(), "resolution": 0.05}
     bad = next((s for s in out if not s["success"]), None)
     if bad is None:
         return section, True, ""
     return section, False, f"trajectory {bad['name']}: {bad['reason']}"
+
+
+def _to_grasp(world, start, grasp_section, grasp_q, seed, label, body, segment_time) -> list:
+    """Segments from ``start`` to the grasp: a path to the grasp's pregrasp configuration and the
+    approach from there (:func:`plan_approach`), or one path straight to the grasp when the plan has no
+    pregrasp or either of those fails."""
+    if grasp_section.get("pregrasp_joints"):
+        pre = JointState.from_dict(grasp_section["pregrasp_joints"], where="grasp.pregrasp_joints")
+        approach = plan_approach(world, pre, grasp_q, seed=seed, object_body=body)
+        if approach.success:
+            path = plan_segment(world, start, pre, seed=seed, name=f"{label}->pregrasp", object_body=body,
+                                max_time=segment_time)
+            if path.success:
+                return [path, approach]
+    return [plan_segment(world, start, grasp_q, seed=seed, name=f"{label}->grasp", object_body=body,
+                         max_time=segment_time)]
 
 
 def _slide_segment(world, wps: list[dict]) -> dict[str, Any]:

@@ -17,11 +17,12 @@ itself touches the object (within ``CONTACT_RADIUS`` rad, max-norm) the object m
 up to ``CONTACT_TOLERANCE``, so that the hand can leave or reach a contact. With ``attached`` the
 object moves with the palm link and the same allowance holds for it against the table.
 
-Lift (a choice, as the issue allows): a straight vertical Cartesian path of the palm, solved by arm
-IK at 1 cm steps (each seeded with the previous answer, orientation kept), interpolated to
+Lift (a choice, as the issue allows): a straight Cartesian path of the palm, vertical or, where
+the lift test had to, rising while it moves ``lift_away`` from the base axis; solved by arm IK at
+1 cm steps (each seeded with the previous answer, orientation kept), interpolated to
 ``RESOLUTION`` and checked with the object attached to the palm; the object may rest on the table
-during the first step. A vertical lift is what the grasp phase's lift test simulates, and it
-cannot drag the object over the table the way a free-space path could.
+during the first step. It is the motion the grasp phase's lift test simulates, and it cannot drag
+the object over the table the way a free-space path could.
 
 Determinism: each segment's random stream is ``default_rng([seed, crc32(name)])``; all loops are
 bounded by counts, so the same world, inputs and seed give the same waypoints (``max_time`` is a
@@ -214,6 +215,41 @@ def plan_segment(world, start: JointState, goal: JointState, *, seed: int, name:
                              result.checks, time.perf_counter() - t0, "rrt_connect", int(seed))
 
 
+def plan_approach(world, pregrasp: JointState, grasp: JointState, *, seed: int, name: str = "pregrasp->grasp",
+                  object_body: int | None = None, tol: float = constants.MAX_PENETRATION) -> TrajectorySegment:
+    """The grasp's own approach: the arm from ``pregrasp`` to ``grasp`` with the hand open (joint-space
+    interpolation of the sampler's straight approach, both ends on one IK branch), then the hand
+    closing to ``grasp``; every step within ``RESOLUTION`` and checked as :func:`plan_segment` checks
+    (the object may be touched near the grasp). Fails with a reason when a configuration collides.
+    """
+    t0 = time.perf_counter()
+    saved = world.get_joints()
+    current = saved.as_map()
+    p_map, g_map = _full(world, pregrasp, current, "pregrasp"), _full(world, grasp, current, "grasp")
+    names = [n for n in world.joint_names if n not in {c.joint for c in world._couplings}]
+    arm = set(world.arm_joint_names)
+    q_pre = np.array([p_map[n] for n in names])
+    q_grasp = np.array([g_map[n] for n in names])
+    q_mid = np.array([g_map[n] if n in arm else p_map[n] for n in names])  # arm arrived, hand still open
+    dense = motion.interpolate_path(np.stack([q_pre, q_mid, q_grasp]), RESOLUTION)
+    checks = 0
+    try:
+        world.set_joints(p_map, couple=False)
+        validity = _Validity(world, names, object_body=object_body, attached=False, tol=tol)
+        validity.note_end(q_grasp)
+        for k, q in enumerate(dense):
+            checks += 1
+            if not validity(q):
+                return _failed(name, f"approach waypoint {k} of {len(dense)} in collision", "approach", seed, t0,
+                               checks)
+    finally:
+        world.set_joints(saved, couple=False)
+    waypoints = _states(world, names, dense, p_map, g_map)
+    length = motion.path_length(dense)
+    return TrajectorySegment(name, waypoints, True, "", 2, length, length, checks, time.perf_counter() - t0,
+                             "approach", int(seed))
+
+
 def _states(world, names: list[str], path: np.ndarray, s_map: dict[str, float],
             g_map: dict[str, float]) -> tuple[JointState, ...]:
     """Dense (n, d) path over ``names`` -> full JointStates (coupled joints follow; ends exact)."""
@@ -232,8 +268,10 @@ def _states(world, names: list[str], path: np.ndarray, s_map: dict[str, float],
 
 def plan_lift(world, grasp: JointState, *, seed: int, name: str = "grasp->lift", height: float = LIFT_HEIGHT,
               step: float = LIFT_STEP, object_body: int | None = None, link: str | None = None,
-              tol: float = constants.MAX_PENETRATION) -> TrajectorySegment:
-    """Lift the palm (or ``link``) straight up by ``height`` m from ``grasp``, by arm IK every ``step`` m.
+              tol: float = constants.MAX_PENETRATION, away: float = 0.0) -> TrajectorySegment:
+    """Lift the palm (or ``link``) straight up by ``height`` m from ``grasp``, by arm IK every ``step`` m;
+    with ``away`` (m, the lift test's ``lift_away``) it also moves that far horizontally away from the
+    arm's base axis, in proportion to the rise, as the lift test did.
 
     The hand keeps its grasp joints; ``object_body`` (if given) moves with the palm and is checked
     against the table except during the first step. Fails (``success`` False) when IK misses a
@@ -256,7 +294,9 @@ def plan_lift(world, grasp: JointState, *, seed: int, name: str = "grasp->lift",
         T0 = world.link_pose(link)
         sparse = [np.array([g_map[n] for n in arm])]
         with silence_stdout():  # calculateInverseKinematics may warn on the C-level stdout
-            reason = _lift_ik(world, link, T0, arm, sparse, n_steps, step, height, rng)
+            out = T0[:2, 3] - np.asarray(world.scene.robot.base_pose.position[:2], dtype=float)
+            out = float(away) * out / max(float(np.linalg.norm(out)), 1e-9)
+            reason = _lift_ik(world, link, T0, arm, sparse, n_steps, step, height, rng, out)
         if reason:
             return _failed(name, reason, "cartesian_lift", seed, t0, iterations=len(sparse))
         dense = motion.interpolate_path(np.stack(sparse), RESOLUTION)
@@ -286,11 +326,13 @@ def plan_lift(world, grasp: JointState, *, seed: int, name: str = "grasp->lift",
 
 
 def _lift_ik(world, link: str, T0: np.ndarray, arm: list[str], sparse: list[np.ndarray], n_steps: int,
-             step: float, height: float, rng: np.random.Generator) -> str:
-    """Append one arm solution per lift step to ``sparse``; returns a failure reason or ''."""
+             step: float, height: float, rng: np.random.Generator, away=(0.0, 0.0)) -> str:
+    """Append one arm solution per lift step to ``sparse``; returns a failure reason or ''. ``away``
+    (2,) m is the horizontal move of the whole lift."""
     for k in range(1, n_steps + 1):
         T = T0.copy()
         T[2, 3] += min(k * step, height)
+        T[:2, 3] += np.asarray(away, dtype=float) * min(k * step, height) / height
         ik = world.arm_ik(link, T, seed=JointState(tuple(arm), tuple(sparse[-1])), max_tries=1, rng=rng)
         if not ik.success:
             return f"lift IK failed at {min(k * step, height):.2f} m: {ik.reason}"
@@ -302,4 +344,5 @@ def _lift_ik(world, link: str, T0: np.ndarray, arm: list[str], sparse: list[np.n
     return ""
 
 
-__all__ = ["DEFAULT_HOME_ARM", "TrajectorySegment", "home_configuration", "plan_lift", "plan_segment"]
+__all__ = ["DEFAULT_HOME_ARM", "TrajectorySegment", "home_configuration", "plan_approach", "plan_lift",
+           "plan_segment"]
