@@ -177,9 +177,9 @@ def build() -> list[tuple[str, object]]:
     ]
     flat_manip = Manipulation(
         "flat_slide_to_edge", "flat", "slide", slide,
-        FinalRegion(rect(0.18, 0.34, -0.75, 0.55), "robot", (0.3, 0.45)),
+        FinalRegion(rect(0.18, 0.34, -0.75, 0.55), "robot", (0.3, 0.48)),
         ("edge_pinch", "prismatic_2_finger_pinch", "lateral_pinch"), SOURCE,
-        "Slide the flat object to the table's near edge until 30-45% of its extent across the edge sticks out: "
+        "Slide the flat object to the table's near edge until 30-48% of its extent across the edge sticks out: "
         "enough to pinch the overhang, little enough that its centre of mass stays over the table. The "
         "polygon straddles the near edge (x = 0.25 m in the default scene) along both sides of the robot; the "
         "slide phase clips it to the table and the arm's reach.")

@@ -45,6 +45,7 @@ PULL_COS = -0.2  # ... and none more than about 100 deg away from it
 CURL = 0.5  # rad knuckle flexion of the test press configuration
 WIDE_BAND = 0.5  # bands for an extent across the edge below this fraction of the largest come last
 TIP_RATIO = 0.8  # a push whose tipping ratio (slide_region.tip_ratio) exceeds this comes after all others
+EDGE_AIM = 0.75  # where across an overhang band a target lies (0: most overhang, 1: least)
 LF_CURL = 1.3  # rad: the little finger of the test press configuration is curled in (as in the flat templates)
 
 
@@ -147,7 +148,7 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
             poly = np.asarray(reg["polygon"])
             if len(poly) < 3:
                 continue
-            target = np.array([0.5 * (poly[:, 0].min() + poly[:, 0].max()), target[1]])
+            target = np.array([poly[:, 0].min() + EDGE_AIM * (poly[:, 0].max() - poly[:, 0].min()), target[1]])
             if not sr.inside(poly, target):
                 continue
         targets.append((target, yaw, reg))
