@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 #: refinement level -> (surface points, rolls per point)
-RAYS_PER_LEVEL = {2: (24, 8)}
+RAYS_PER_LEVEL = {2: (12, 4)}
 #: Side points lower than this above the table top (m) are not approached.
 MIN_SIDE_HEIGHT = 0.015
 #: Candidate points drawn per kept point before farthest-point thinning.
