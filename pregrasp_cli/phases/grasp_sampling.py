@@ -21,12 +21,15 @@ straight up (thumb below, fingers on top) and lowers the palm onto the object in
 along the approach. A sample is kept when the robot is collision-free
 (table, object and self-collision of every link pair, finger on finger included: the arm
 trajectory planner refuses such a goal) and has at least two contacts; it is
-rated by :func:`pregrasp_cli.quality.evaluate_grasp`.
+rated by :func:`pregrasp_cli.quality.evaluate_grasp`, a link lying on the object by the extreme
+points of its contact region (:mod:`.grasp_contacts`). The arm joints where the approach began
+are kept (``GraspSample.pregrasp``) for the arm planner. Finger closing is :mod:`.grasp_closing`.
 
 Refinement levels (A9, "refine the sampling resolution"): level 0 tries the two best
 (approach, closing) directions straight; level 1 adds every direction but the mirrored template
 approach, swings of +-25 deg and offsets of +-25%; level 2 all directions, swings of +-50 deg,
-pitches of +-20 deg and offsets of +-40%.
+pitches of +-20 deg and offsets of +-40%, then the approach rays over the mesh surface of
+:mod:`.grasp_rays` (``palm`` templates).
 """
 
 from __future__ import annotations
