@@ -104,8 +104,8 @@ def rect(x0, x1, y0, y1):
 
 FRAME_NOTE = (
     "Final regions are polygons in the robot base frame (metres), written for the default scene "
-    "scenes/table.yaml: arm base at the origin facing +x, level with the table top, the table's near edge "
-    "at x = 0.15 m; the slide phase clips them to the actual table."
+    "scenes/table.yaml: arm base above the world origin facing +x, on a pedestal 0.18 m above the table "
+    "top, the table's near edge at x = 0.25 m; the slide phase clips them to the actual table."
 )
 FEIX = "Feix et al. 2016, The GRASP Taxonomy of Human Grasp Types (IEEE THMS 46(1))"
 CUTKOSKY = "Cutkosky 1989 (IEEE TRA 5(3))"
