@@ -10,7 +10,7 @@ import numpy as np
 from pregrasp_cli import constants
 from pregrasp_cli.errors import PregraspError
 from pregrasp_cli.geometry import invert, pose_to_matrix, project_to_surface, tilt_angle, transform_points
-from pregrasp_cli.model import JointState
+from pregrasp_cli.model import JointState, Pose
 from pregrasp_cli.verify.base import (
     ANGLE_TOLERANCE, EPSILON_ABS, EPSILON_REL, FAIL, LIMIT_EPS, LINK_TOLERANCE, MAX_TILT, OBJECT_TOLERANCE, PASS,
     POSITION_TOLERANCE, RESOLUTION, SURFACE_TOLERANCE, SURFACE_TOLERANCE_CONCAVE, Check, _Ctx, _fail, _pose,
@@ -319,14 +319,16 @@ def check_grasp_lift(ctx: _Ctx) -> Check:
         grasp = ctx.store.get("grasp_type", g["grasp_type"])
     except PregraspError as exc:
         return _skip("grasp.lift", f"grasp type not available: {exc}")
-    _, T_obj, joints = _grasp_inputs(ctx)
+    _, _, joints = _grasp_inputs(ctx)
+    # the recorded pose itself, not its matrix: a quaternion -> matrix -> quaternion round trip moves
+    # the last bits, and the lift is chaotic near the slip limit (9.5 mm recorded, 10.04 mm replayed)
+    pose = Pose.from_dict(g["object_pose"], file=ctx.source, where="grasp.object_pose")
     recorded = g.get("lift_test") or {}
     torque = float(recorded.get("finger_torque", FINGER_TORQUE))
-    from pregrasp_cli.geometry import matrix_to_pose
     from pregrasp_cli.sim import silence_stdout
 
     with _world(ctx) as world, silence_stdout():
-        r = lift_test(world, ctx.trial.obj, matrix_to_pose(T_obj), grasp, joints, finger_torque=torque,
+        r = lift_test(world, ctx.trial.obj, pose, grasp, joints, finger_torque=torque,
                       seed=int(ctx.plan.get("seed", 0)))
     value = {"passed": r.passed, "object_displacement": r.object_displacement,
              "object_rotation": r.object_rotation, "object_rise": r.object_rise,
