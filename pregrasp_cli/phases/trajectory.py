@@ -47,6 +47,7 @@ from pregrasp_cli.sim import silence_stdout
 RESOLUTION = motion.RESOLUTION  # rad
 CONTACT_RADIUS = 0.15  # rad (max-norm) around an end that touches the object
 CONTACT_TOLERANCE = 0.01  # m of penetration of the object allowed there
+TABLE_MARGIN = 0.5  # fraction of the penetration tolerance allowed against the table away from the ends
 LIFT_HEIGHT = 0.10  # m
 LIFT_STEP = 0.01  # m between IK solutions of the lift
 LIFT_MAX_JUMP = 0.25  # rad: larger joint change between two lift IK solutions = a branch flip
@@ -149,10 +150,11 @@ class _Validity:
         palm = world.hand.palm_link if world.hand is not None else world.flange
         hold = (object_body, palm) if attached else None
         relax = {object_body: CONTACT_TOLERANCE} if object_body is not None else {}
-        if attached:
-            relax[world.table] = CONTACT_TOLERANCE
-        self.strict = world.collision_fn(names, attached=hold, tol=tol)
-        self.relaxed = world.collision_fn(names, attached=hold, tol=tol, body_tol=relax) if relax else None
+        relax[world.table] = CONTACT_TOLERANCE if attached else tol
+        # away from the ends the table gets TABLE_MARGIN of the tolerance: a path checked every
+        # RESOLUTION rad then stays within ``tol`` between its checks too (verify re-checks it at 0.01 rad)
+        self.strict = world.collision_fn(names, attached=hold, tol=tol, body_tol={world.table: TABLE_MARGIN * tol})
+        self.relaxed = world.collision_fn(names, attached=hold, tol=tol, body_tol=relax)
         self.contact_ends: list[np.ndarray] = []
 
     def note_end(self, q: np.ndarray) -> None:
