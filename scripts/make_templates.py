@@ -435,7 +435,7 @@ def grasp_types() -> list[GraspType]:
               # a flat hand: straight fingers; the thumb open beside the index knuckle and below the finger
               # pads, closed with its tip under the index-middle knuckles (finger IK on the hand)
               hand(ff=(0.0, 0.0, 0.0), mf=(0.0, 0.0, 0.0), rf=(0.0, 0.0, 0.0), lf=(0.0, 0.0, 0.0, 0.0),
-                   th=(-0.701, 0.199, -0.204, 0.098, 0.799)),
+                   th=(-0.754, 0.263, -0.209, 0.605, 0.334)),
               hand(ff=(0.0, 0.3, 0.2), mf=(0.0, 0.3, 0.2), rf=(0.0, 0.3, 0.2), lf=(0.0, 0.0, 0.3, 0.2),
                    th=(0.484, 0.734, -0.103, 0.698, 1.254)),
               (-1.0, 0.0, 0.0), ["flat_slide_to_edge"],
