@@ -394,7 +394,7 @@ def test_a_lift_passes_only_when_every_shifted_lift_holds(monkeypatch):
 
     runs = []
 
-    def fake(world, obj, pose, grasp, joints, *, finger_torque, seed, state, shift):
+    def fake(world, obj, pose, grasp, joints, *, finger_torque, seed, shift):
         runs.append(shift)
         disp = {(0.0, 0.0, 0.0): 0.004, (1e-4, 0.0, 0.0): 0.007, (0.0, 1e-4, 0.0): 0.005}.get(tuple(shift), 0.003)
         return GL.LiftResult(disp <= limit, disp, 0.0, 0.1, 0.1, finger_torque, "held" if disp <= limit else "slipped")

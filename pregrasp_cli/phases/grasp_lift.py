@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pregrasp_cli.geometry import invert, pose_to_matrix, rotation_angle
+from pregrasp_cli.geometry import invert, outward, pose_to_matrix, rotation_angle
 from pregrasp_cli.model import GraspType, JointState, Pose
 from pregrasp_cli.sim import TIME_STEP
 from pregrasp_cli.sim.contact import contact_model, set_contact_model
@@ -154,13 +154,12 @@ PROBES = ((0.0, 0.0, 0.0), (1e-4, 0.0, 0.0), (0.0, 1e-4, 0.0), (-1e-4, 0.0, 0.0)
 
 
 def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointState, *,
-              finger_torque: float = FINGER_TORQUE, seed: int = 0, state=None) -> LiftResult:
+              finger_torque: float = FINGER_TORQUE, seed: int = 0) -> LiftResult:
     """:func:`lift_once` at ``object_pose`` shifted by each of :data:`PROBES`; passes when every run
     holds. Returns the first failing run, else the one that moved the object most."""
     worst = None
     for shift in PROBES:
-        r = lift_once(world, obj, object_pose, grasp, joints, finger_torque=finger_torque, seed=seed, state=state,
-                      shift=shift)
+        r = lift_once(world, obj, object_pose, grasp, joints, finger_torque=finger_torque, seed=seed, shift=shift)
         if not r.passed:
             return r
         if worst is None or r.object_displacement > worst.object_displacement:
@@ -169,8 +168,7 @@ def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
 
 
 def lift_once(world, obj, object_pose: Pose, grasp: GraspType, joints: JointState, *,
-              finger_torque: float = FINGER_TORQUE, seed: int = 0, state: tuple[int, int] | None = None,
-              shift=(0.0, 0.0, 0.0)) -> LiftResult:
+              finger_torque: float = FINGER_TORQUE, seed: int = 0, shift=(0.0, 0.0, 0.0)) -> LiftResult:
     """One lift of one grasp on ``world`` (its simulation is reset first), the object moved by
     ``shift`` (3,) m from ``object_pose``.
 
@@ -190,17 +188,13 @@ def lift_once(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
         Force limit (N m) of every hand joint motor.
     seed : int
         Seed of the IK restarts for the lifted pose.
-    state : (int, int), optional
-        ``(snapshot id, object body)``: a :meth:`World.snapshot` taken with the object resting at
-        ``object_pose`` (and nothing else added); restored instead of rebuilding the simulation.
+
+    Always on a fresh simulation: a restored snapshot keeps the motors' last targets and forces, so
+    a lift from one would depend on what ran before it (and differ from ``pregrasp verify``'s).
     """
-    if state is None:
-        world.reset_simulation()
-        body = world.add_object(obj.mesh, obj.spec.mass, object_pose, name=obj.name, friction=obj.spec.friction,
-                                visual=False)
-    else:
-        world.restore(state[0])
-        body = state[1]
+    world.reset_simulation()
+    body = world.add_object(obj.mesh, obj.spec.mass, object_pose, name=obj.name, friction=obj.spec.friction,
+                            visual=False)
     if any(shift):
         world.set_object_pose(body, Pose(tuple(np.add(object_pose.position, shift)), object_pose.quat_xyzw))
     world.set_joints(joints)
@@ -208,8 +202,7 @@ def lift_once(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
     q = joints.as_map()
     q_arm0 = {n: q[n] for n in arm}
     T_palm0 = world.link_pose(palm)
-    away = T_palm0[:2, 3] - np.asarray(world.scene.robot.base_pose.position[:2], dtype=float)
-    away = away / max(float(np.linalg.norm(away)), 1e-9)  # horizontal, from the arm's base axis to the palm
+    away = outward(world.scene.robot.base_pose.position, T_palm0[:3, 3])  # from the arm's base axis to the palm
     for shift_away in LIFT_AWAY:
         T_lift = T_palm0.copy()
         T_lift[:2, 3] += shift_away * away
