@@ -99,6 +99,13 @@ def rotation_angle(R_a, R_b) -> float:
     return float(Rotation.from_matrix(np.asarray(R_a).T @ np.asarray(R_b)).magnitude())
 
 
+def outward(axis_xy, point_xy) -> np.ndarray:
+    """(2,) horizontal unit vector from a vertical axis at ``axis_xy`` (2,) towards ``point_xy`` (2,)
+    (zero when the point lies on the axis)."""
+    d = np.asarray(point_xy, dtype=float)[:2] - np.asarray(axis_xy, dtype=float)[:2]
+    return d / max(float(np.linalg.norm(d)), 1e-9)
+
+
 def tilt_angle(R) -> float:
     """Angle (rad) between a frame's z axis and world z."""
     return float(np.arccos(np.clip(np.asarray(R)[2, 2], -1.0, 1.0)))

@@ -107,9 +107,9 @@ def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], 
             entry["reason"] = "infeasible for this robot: a two-handed grasp type, the robot has one arm"
         elif grasp.hand != world.hand.name:
             entry["reason"] = f"infeasible: template for hand {grasp.hand!r}, robot has {world.hand.name!r}"
-        elif set(grasp.squeeze) - {f.name for f in world.hand.fingers}:
-            unknown = ", ".join(sorted(set(grasp.squeeze) - {f.name for f in world.hand.fingers}))
-            entry["reason"] = f"infeasible: squeeze names digits the hand {world.hand.name!r} lacks: {unknown}"
+        elif unknown := sorted(set(grasp.squeeze) - {f.name for f in world.hand.fingers}):
+            entry["reason"] = (f"infeasible: squeeze names digits the hand {world.hand.name!r} lacks: "
+                               f"{', '.join(unknown)}")
         else:
             live.append((grasp, entry, {}))
     winner = None

@@ -41,6 +41,7 @@ import numpy as np
 
 from pregrasp_cli import constants, motion
 from pregrasp_cli.errors import InputError
+from pregrasp_cli.geometry import outward
 from pregrasp_cli.model import JointState
 from pregrasp_cli.sim import silence_stdout
 
@@ -228,7 +229,8 @@ def plan_approach(world, pregrasp: JointState, grasp: JointState, *, seed: int, 
     saved = world.get_joints()
     current = saved.as_map()
     p_map, g_map = _full(world, pregrasp, current, "pregrasp"), _full(world, grasp, current, "grasp")
-    names = [n for n in world.joint_names if n not in {c.joint for c in world._couplings}]
+    followers = {c.joint for c in world._couplings}
+    names = [n for n in world.joint_names if n not in followers]
     arm = set(world.arm_joint_names)
     q_pre = np.array([p_map[n] for n in names])
     q_grasp = np.array([g_map[n] for n in names])
@@ -296,8 +298,7 @@ def plan_lift(world, grasp: JointState, *, seed: int, name: str = "grasp->lift",
         T0 = world.link_pose(link)
         sparse = [np.array([g_map[n] for n in arm])]
         with silence_stdout():  # calculateInverseKinematics may warn on the C-level stdout
-            out = T0[:2, 3] - np.asarray(world.scene.robot.base_pose.position[:2], dtype=float)
-            out = float(away) * out / max(float(np.linalg.norm(out)), 1e-9)
+            out = float(away) * outward(world.scene.robot.base_pose.position, T0[:3, 3])
             reason = _lift_ik(world, link, T0, arm, sparse, n_steps, step, height, rng, out)
         if reason:
             return _failed(name, reason, "cartesian_lift", seed, t0, iterations=len(sparse))
