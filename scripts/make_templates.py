@@ -72,6 +72,14 @@ def hand(ff=(0.0, 0.0, 0.0), mf=(0.0, 0.0, 0.0), rf=(0.0, 0.0, 0.0), lf=(0.0, 0.
 CURLED = (0.0, 1.3, 1.3)  # a finger folded out of the way
 THUMB_TUCKED = (0.3, 0.5, 0.0, 0.3, 0.5)
 THUMB_RAISED = (0.0, 0.25, 0.0, 0.0, 0.1)  # kept off the surface, along the index
+# The little finger folded flat (no palm cup, LFJ5 = 0): cupped, it folds into the curled ring finger.
+LF_CURLED = (0.0, 0.0, 1.3, 1.3)
+# Abduction (J4) spreading a finger away from the middle finger. In this hand's URDF a positive J4
+# turns the index, ring and little fingers all the same way, towards the middle one for the index
+# (measured: index at +0.25 meets the middle finger, ring at +0.25 too); the little finger spreads
+# away from the ring one at its negative limit, with no palm cup.
+SPREAD = (-0.25,)
+LF_SPREAD = (0.0, -0.349)
 
 
 def pose(point, offset, dims, roll, yaw) -> StartPoseSpec:
@@ -369,7 +377,7 @@ def grasp_types() -> list[GraspType]:
     # meets a large object first; closing, the fingers curl round it and the thumb swings across
     open_wrap = hand(ff=(0.0, 0.0, 0.1), mf=(0.0, 0.0, 0.1), rf=(0.0, 0.0, 0.1), lf=(0.1, 0.0, 0.0, 0.1),
                      th=(-1.0, 0.7, 0.0, -0.5, 0.0))
-    open_pinch = hand(ff=(0.0, 0.3, 0.2), mf=CURLED, rf=CURLED, lf=(0.2, 0.0, 1.3, 1.3), th=(0.3, 1.1, 0.0, 0.0, 0.0))
+    open_pinch = hand(ff=(0.0, 0.3, 0.2), mf=CURLED, rf=CURLED, lf=LF_CURLED, th=(0.3, 1.1, 0.0, 0.0, 0.0))
     reach = ["light_box_slide_to_reach", "cylinder_slide_to_reach"]
     return [
         grasp("large_diameter_wrap", "cylinder", f"{FEIX}: Large Diameter; {CUTKOSKY}: large diameter heavy wrap",
@@ -391,42 +399,42 @@ def grasp_types() -> list[GraspType]:
               "Fingers over the top and thumb on the far face of a box or around a cylinder, palm in contact; "
               "at the table edge the thumb goes under the overhang. Lifts: light_box, heavy_box, cylinder."),
         grasp("power_sphere", "cylinder", f"{FEIX}: Power Sphere; {CUTKOSKY}: power sphere", "power",
-              hand(ff=(0.25, 0.3, 0.3), mf=(0.0, 0.3, 0.3), rf=(-0.25, 0.3, 0.3), lf=(0.5, -0.3, 0.3, 0.3),
+              hand(ff=SPREAD + (0.3, 0.3), mf=(0.0, 0.3, 0.3), rf=SPREAD + (0.3, 0.3), lf=LF_SPREAD + (0.3, 0.3),
                    th=wide_thumb),
-              hand(ff=(0.25, 0.9, 0.9), mf=(0.0, 0.9, 0.9), rf=(-0.25, 0.9, 0.9), lf=(0.7, -0.3, 0.9, 0.9),
+              hand(ff=SPREAD + (0.9, 0.9), mf=(0.0, 0.9, 0.9), rf=SPREAD + (0.9, 0.9), lf=LF_SPREAD + (0.9, 0.9),
                    th=(0.6, 1.2, 0.0, 0.4, 0.6)),
               (0.0, 0.0, -1.0), ["cylinder_slide_to_reach"],
               "Spread fingers and palm over the top of a squat cylinder (pot, tin). Lifts: cylinder."),
         grasp("precision_sphere", "cylinder", f"{FEIX}: Precision Sphere; {CUTKOSKY}: precision sphere", "precision",
-              hand(ff=(0.25, 0.3, 0.2), mf=(0.0, 0.3, 0.2), rf=(-0.25, 0.3, 0.2), lf=(0.4, -0.3, 0.3, 0.2),
+              hand(ff=SPREAD + (0.3, 0.2), mf=(0.0, 0.3, 0.2), rf=SPREAD + (0.3, 0.2), lf=LF_SPREAD + (0.3, 0.2),
                    th=wide_thumb),
-              hand(ff=(0.25, 0.8, 0.7), mf=(0.0, 0.8, 0.7), rf=(-0.25, 0.8, 0.7), lf=(0.5, -0.3, 0.8, 0.7),
+              hand(ff=SPREAD + (0.8, 0.7), mf=(0.0, 0.8, 0.7), rf=SPREAD + (0.8, 0.7), lf=LF_SPREAD + (0.8, 0.7),
                    th=(0.5, 1.2, 0.0, 0.3, 0.4)),
               (0.0, 0.0, -1.0), ["cylinder_slide_to_reach"],
               "Five fingertips around a lid or knob, palm clear of the object. Lifts: cylinder."),
         grasp("tripod", "light_box", f"{FEIX}: Tripod; {CUTKOSKY}: tripod", "precision",
-              hand(ff=(0.1, 0.3, 0.2), mf=(0.0, 0.3, 0.2), rf=CURLED, lf=(0.2, 0.0, 1.3, 1.3),
+              hand(ff=(-0.1, 0.3, 0.2), mf=(0.0, 0.3, 0.2), rf=CURLED, lf=LF_CURLED,
                    th=(0.3, 1.1, 0.0, 0.0, 0.0)),
-              hand(ff=(0.1, 0.8, 0.6), mf=(0.0, 0.8, 0.6), rf=CURLED, lf=(0.2, 0.0, 1.3, 1.3),
+              hand(ff=(-0.1, 0.8, 0.6), mf=(0.0, 0.8, 0.6), rf=CURLED, lf=LF_CURLED,
                    th=(0.5, 1.2, 0.0, 0.3, 0.5)),
               (0.0, 0.0, -1.0), ["light_box_slide_to_reach"],
               "Thumb, index and middle fingertips from above on a small box. Lifts: light_box."),
         grasp("prismatic_2_finger_pinch", "flat", f"{FEIX}: Prismatic 2 Finger; {CUTKOSKY}: thumb-index finger",
               "precision", open_pinch,
-              hand(ff=(0.0, 0.8, 0.5), mf=CURLED, rf=CURLED, lf=(0.2, 0.0, 1.3, 1.3), th=(0.5, 1.2, 0.0, 0.3, 0.4)),
+              hand(ff=(0.0, 0.8, 0.5), mf=CURLED, rf=CURLED, lf=LF_CURLED, th=(0.5, 1.2, 0.0, 0.3, 0.4)),
               (-1.0, 0.0, 0.0), ["flat_slide_to_edge", "light_box_slide_to_reach"],
               "Thumb and index tips pinch the overhanging part of a flat object, or the sides of a small box. "
               "Lifts: flat, light_box."),
         grasp("prismatic_3_finger_pinch", "light_box", f"{FEIX}: Prismatic 3 Finger; {CUTKOSKY}: thumb-2 finger",
               "precision",
-              hand(ff=(0.0, 0.3, 0.2), mf=(0.0, 0.3, 0.2), rf=CURLED, lf=(0.2, 0.0, 1.3, 1.3), th=(0.3, 1.1, 0.0, 0.0, 0.0)),
-              hand(ff=(0.0, 0.8, 0.5), mf=(0.0, 0.8, 0.5), rf=CURLED, lf=(0.2, 0.0, 1.3, 1.3),
+              hand(ff=(0.0, 0.3, 0.2), mf=(0.0, 0.3, 0.2), rf=CURLED, lf=LF_CURLED, th=(0.3, 1.1, 0.0, 0.0, 0.0)),
+              hand(ff=(0.0, 0.8, 0.5), mf=(0.0, 0.8, 0.5), rf=CURLED, lf=LF_CURLED,
                    th=(0.5, 1.2, 0.0, 0.3, 0.4)),
               (0.0, 0.0, -1.0), ["light_box_slide_to_reach"],
               "Thumb against index and middle tips across a box, from above. Lifts: light_box."),
         grasp("lateral_pinch", "flat", f"{FEIX}: Lateral; {CUTKOSKY}: lateral pinch", "intermediate",
-              hand(ff=(0.0, 1.0, 1.2), mf=CURLED, rf=CURLED, lf=(0.2, 0.0, 1.3, 1.3), th=(0.0, 0.3, 0.0, 0.0, 0.0)),
-              hand(ff=(0.0, 1.0, 1.2), mf=CURLED, rf=CURLED, lf=(0.2, 0.0, 1.3, 1.3), th=(0.2, 0.5, 0.0, 0.3, 0.5)),
+              hand(ff=(0.0, 1.0, 1.2), mf=CURLED, rf=CURLED, lf=LF_CURLED, th=(0.0, 0.3, 0.0, 0.0, 0.0)),
+              hand(ff=(0.0, 1.0, 1.2), mf=CURLED, rf=CURLED, lf=LF_CURLED, th=(0.2, 0.5, 0.0, 0.3, 0.5)),
               (-1.0, 0.0, 0.0), ["flat_slide_to_edge"],
               "Key grip: the thumb pad presses the overhanging object against the side of the flexed index. "
               "Lifts: flat."),

@@ -209,6 +209,26 @@ def test_finger_on_finger_is_a_self_hit(store, trial):
     assert names & set(s.finger_links["ff"]) and names & set(s.finger_links["mf"])
 
 
+def test_no_five_finger_template_opens_with_fingers_inside_each_other(store, trial):
+    """Every sample starts from ``joints_open``; a finger inside another there fails every sample
+    (the spheres' index abducted into the middle finger, the pinches' cupped little finger in the
+    curled ring finger did, so those types never produced a grasp)."""
+    world = open_world(trial)
+    try:
+        others = [b for b in world.bodies() if b != world.robot]
+        hits = {}
+        for g in store.grasp_types():
+            if g.hand != "five-finger":
+                continue
+            world.set_joints(g.joints_open)
+            hand = [h for h in world.robot_collisions(exclude=others) if h[0].startswith("rh_") and h[1].startswith("rh_")]
+            if hand:
+                hits[g.name] = hand[0]
+    finally:
+        world.close()
+    assert hits == {}
+
+
 def test_a_diagonal_side_wrap_closes_horizontally_across_its_approach(store):
     from pregrasp_cli.phases.grasp import _setup
     from pregrasp_cli.phases.grasp_sampling import GraspSampler

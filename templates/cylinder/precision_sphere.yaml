@@ -9,13 +9,13 @@ joints_open:
   names: [rh_WRJ2, rh_WRJ1, rh_FFJ4, rh_FFJ3, rh_FFJ2, rh_FFJ1, rh_MFJ4, rh_MFJ3, rh_MFJ2, rh_MFJ1, rh_RFJ4,
     rh_RFJ3, rh_RFJ2, rh_RFJ1, rh_LFJ5, rh_LFJ4, rh_LFJ3, rh_LFJ2, rh_LFJ1, rh_THJ5, rh_THJ4, rh_THJ3,
     rh_THJ2, rh_THJ1]
-  positions: [0.0, 0.0, 0.25, 0.3, 0.2, 0.2, 0.0, 0.3, 0.2, 0.2, -0.25, 0.3, 0.2, 0.2, 0.4, -0.3, 0.3,
+  positions: [0.0, 0.0, -0.25, 0.3, 0.2, 0.2, 0.0, 0.3, 0.2, 0.2, -0.25, 0.3, 0.2, 0.2, 0.0, -0.349, 0.3,
     0.2, 0.2, 0.0, 1.2, 0.0, 0.0, 0.0]
 joints_closed:
   names: [rh_WRJ2, rh_WRJ1, rh_FFJ4, rh_FFJ3, rh_FFJ2, rh_FFJ1, rh_MFJ4, rh_MFJ3, rh_MFJ2, rh_MFJ1, rh_RFJ4,
     rh_RFJ3, rh_RFJ2, rh_RFJ1, rh_LFJ5, rh_LFJ4, rh_LFJ3, rh_LFJ2, rh_LFJ1, rh_THJ5, rh_THJ4, rh_THJ3,
     rh_THJ2, rh_THJ1]
-  positions: [0.0, 0.0, 0.25, 0.8, 0.7, 0.7, 0.0, 0.8, 0.7, 0.7, -0.25, 0.8, 0.7, 0.7, 0.5, -0.3, 0.8,
+  positions: [0.0, 0.0, -0.25, 0.8, 0.7, 0.7, 0.0, 0.8, 0.7, 0.7, -0.25, 0.8, 0.7, 0.7, 0.0, -0.349, 0.8,
     0.7, 0.7, 0.5, 1.2, 0.0, 0.3, 0.4]
 approach: [0.0, 0.0, -1.0]
 bimanual: false
