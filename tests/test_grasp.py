@@ -229,7 +229,8 @@ def test_no_five_finger_template_opens_with_fingers_inside_each_other(store, tri
     assert hits == {}
 
 
-def test_a_diagonal_side_wrap_closes_horizontally_across_its_approach(store):
+def _jug_sampler(x: float, y: float):
+    """(world, GraspSampler) for the bundled water jug on the default table at (x, y); close the world."""
     from pregrasp_cli.phases.grasp import _setup
     from pregrasp_cli.phases.grasp_sampling import GraspSampler
     from pregrasp_cli.phases.poses import arm_ready
@@ -237,10 +238,14 @@ def test_a_diagonal_side_wrap_closes_horizontally_across_its_approach(store):
     scene = assets.load_scene(constants.DEFAULT_SCENE)
     t = make_trial(assets.load_object(constants.BUNDLED_OBJECTS / "water_jug.obj"), scene)
     world = open_world(t)
+    pose = assets.object_pose_on_table(t.obj, scene, x, y, 0.0)
+    body = _setup(world, t, pose)
+    return world, GraspSampler(world, body, pose, t.obj.mesh.vertices, t.obj.mesh.center_mass, 1.0, arm_ready(world))
+
+
+def test_a_diagonal_side_wrap_closes_horizontally_across_its_approach(store):
+    world, s = _jug_sampler(0.45, -0.1)
     try:
-        pose = assets.object_pose_on_table(t.obj, scene, 0.45, -0.1, 0.0)
-        body = _setup(world, t, pose)
-        s = GraspSampler(world, body, pose, t.obj.mesh.vertices, t.obj.mesh.center_mass, 1.0, arm_ready(world))
         grasp = store.grasp_types(["large_diameter_wrap"])[0]
         d, closings = s.approach_world(grasp), s.closings(grasp)
     finally:
@@ -249,6 +254,27 @@ def test_a_diagonal_side_wrap_closes_horizontally_across_its_approach(store):
     flat = [c for c in closings if abs(c[2]) < 1e-9]
     assert len(flat) == 2 and all(abs(c @ d) < 1e-9 for c in flat)
     assert abs(closings[0][2]) < 1e-9  # across the 130 mm body (fits the open hand) before the 280 mm height
+
+
+def test_a_top_approach_starts_above_a_tall_object(store):
+    """From above, the grasp centre goes GRASP_DEPTH under the top, not to the box centre: on the
+    0.28 m jug the start pose, STANDOFF back from there, was inside the jug."""
+    from pregrasp_cli.phases.grasp_sampling import GRASP_DEPTH
+
+    world, s = _jug_sampler(0.55, -0.1)
+    try:
+        grasp = store.grasp_types(["power_sphere"])[0]
+        d, c = s.directions(grasp)[0]
+        T = s.target_pose(grasp, c, 0.0, 0.0, 0.0, d)
+        centre = T[:3, :3] @ s.frame(grasp).centre + T[:3, 3]
+        sample = s.adapt(grasp, 0, 0, (0, 0.0, 0.0, 0.0))
+    finally:
+        world.close()
+    top = float(s.vertices_world[:, 2].max())
+    assert d[2] < -0.99  # from above
+    assert centre[2] == pytest.approx(top - GRASP_DEPTH, abs=1e-6)
+    assert sample.reason != "start pose in collision"
+    assert sample.pregrasp is not None
 
 
 def test_contacts_off_the_true_mesh_surface_make_a_sample_unstable():

@@ -9,9 +9,10 @@ first, so that boxes are taken across their short dimension and flat objects at 
 with the thumb under and the fingers on top), the approach is swung about the closing direction
 and pitched by a few degrees, and the grasp point is shifted along the remaining axis. The hand,
 fingers at ``joints_open``, starts ``STANDOFF`` back along the approach from the pose that puts
-the grasp centre on the object's box centre, and moves forward (conservative advancement, every
-step by arm IK) until a hand link touches the object or the table, or the grasp centre reaches
-the box centre. Each finger then closes from ``joints_open`` towards ``joints_closed`` and stops
+the grasp centre ``GRASP_DEPTH`` inside the face met along the approach (from the side and from
+above alike: a tall object's top is far above its box centre), and moves forward (conservative
+advancement, every step by arm IK) until a hand link touches the object or the table, or, from
+above, the grasp centre reaches the box centre. Each finger then closes from ``joints_open`` towards ``joints_closed`` and stops
 at the object, the table or another finger (a step that would push it in is bisected).
 
 At a table edge (the object overhangs it by more than ``EDGE_OVERHANG``) side approaches come
@@ -342,17 +343,24 @@ class GraspSampler(FingerClosing):
                 clear = self.edge_line + self.world.hand.tip_radius + 0.001
                 point = point + n * max(0.0, clear - point @ n)
         elif abs(d[2]) < 0.7:  # from the side: aim at the near part (the overhang at a table edge)
-            depth = float(np.abs(R_c.T @ d) @ self.canonical.dims) / 2
-            point = point - d * max(0.0, depth - GRASP_DEPTH)
+            point = point - d * self.near_part(d)
             if self.edge_normal is not None and abs(d @ self.edge_normal) < 0.3:
                 # along the edge: the grasp centre on the middle of the overhang
                 n = self.edge_normal
                 point = point + n * ((self.overhang_centre - point) @ n)
+        else:  # from above: GRASP_DEPTH under the top, so that a tall object's start pose clears it
+            point = point - d * self.near_part(d)
         point = point + offset * extent * third
         T = np.eye(4)
         T[:3, :3] = R
         T[:3, 3] = point - R @ fr.centre
         return T
+
+    def near_part(self, d: np.ndarray) -> float:
+        """How far (m) the grasp centre is moved from the box centre towards the face met along the
+        approach ``d`` (3,): half the box's depth along ``d`` less ``GRASP_DEPTH``."""
+        depth = float(np.abs(self.canonical.T_world_canonical[:3, :3].T @ d) @ self.canonical.dims) / 2
+        return max(0.0, depth - GRASP_DEPTH)
 
     def specs(self, grasp: GraspType, level: int) -> list:
         """What one refinement ``level`` tries, in order: the template approaches
@@ -434,7 +442,8 @@ class GraspSampler(FingerClosing):
             return sample
         sample.pregrasp = w.get_joints()
         travel = 0.0
-        limit = STANDOFF + (2 * self.radius if abs(d[2]) < 0.7 or ray is not None else 0.0)
+        # a top approach ends with the grasp centre on the box centre at the latest
+        limit = STANDOFF + (2 * self.radius if abs(d[2]) < 0.7 or ray is not None else self.near_part(d))
         for _ in range(MAX_APPROACH_STEPS):
             dist = self._distance(self.hand_links, table=True)
             if dist <= CONTACT_TOL or travel >= limit - 1e-9:
