@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import trimesh
+from scipy.spatial import ConvexHull, QhullError
 from scipy.spatial.transform import Rotation
 
 from pregrasp_cli.errors import InputError
@@ -104,6 +105,24 @@ def outward(axis_xy, point_xy) -> np.ndarray:
     (zero when the point lies on the axis)."""
     d = np.asarray(point_xy, dtype=float)[:2] - np.asarray(axis_xy, dtype=float)[:2]
     return d / max(float(np.linalg.norm(d)), 1e-9)
+
+
+def chord_midpoint(points_xy, normal_xy, offset: float) -> np.ndarray | None:
+    """(2,) midpoint of the chord that the line ``p . normal_xy = offset`` cuts from the convex hull of
+    ``points_xy`` (n, 2); None when the line misses the hull (or the points span no area)."""
+    pts = np.asarray(points_xy, dtype=float)[:, :2]
+    n = np.asarray(normal_xy, dtype=float)[:2]
+    try:
+        ring = pts[ConvexHull(pts).vertices]
+    except (QhullError, ValueError):  # collinear or too few points
+        return None
+    d = ring @ n - float(offset)
+    cuts = []
+    for i in range(len(ring)):
+        j = (i + 1) % len(ring)
+        if (d[i] <= 0.0 < d[j]) or (d[j] <= 0.0 < d[i]):
+            cuts.append(ring[i] + (ring[j] - ring[i]) * (d[i] / (d[i] - d[j])))
+    return 0.5 * (cuts[0] + cuts[1]) if len(cuts) == 2 else None
 
 
 def tilt_angle(R) -> float:

@@ -340,3 +340,19 @@ def test_closed_form_quaternions_match_scipy_and_keep_w_non_negative():
     assert np.allclose(quat_to_matrix((0.0, 0.0, 0.0, 2.0)), np.eye(3))  # normalised on the way in
     with pytest.raises(ValueError):
         quat_to_matrix((0.0, 0.0, 0.0, 0.0))
+
+
+def test_chord_midpoint_lies_on_a_slanted_strip_where_the_vertex_mean_does_not():
+    # a 0.3 x 0.03 strip at 36 deg to the x axis; the line x = 0.05 cuts it near one end
+    a = np.radians(36.0)
+    u, v = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
+    corners = np.array([s * 0.15 * u + t * 0.015 * v for s in (-1, 1) for t in (-1, 1)])
+    mid = g.chord_midpoint(corners, (1.0, 0.0), 0.05)
+    assert mid[0] == pytest.approx(0.05)
+    assert abs((mid @ v)) < 1e-9  # on the strip's axis
+    beyond = corners[corners[:, 0] > 0.0]
+    mean = beyond.mean(axis=0)
+    off = mean + (0.05 - mean[0]) * np.array([1.0, 0.0])
+    assert abs(off @ v) > 0.015  # the vertices' mean, moved to that depth, is off the strip
+    assert g.chord_midpoint(corners, (1.0, 0.0), 0.5) is None  # the line misses the strip
+    assert g.chord_midpoint(np.zeros((3, 2)), (1.0, 0.0), 0.0) is None  # no area

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pregrasp_cli import constants
-from pregrasp_cli.geometry import canonical_frame, pose_to_matrix, project_to_surface
+from pregrasp_cli.geometry import canonical_frame, chord_midpoint, pose_to_matrix, project_to_surface
 from pregrasp_cli.model import Contact, GraspType, JointState, Pose
 from pregrasp_cli.phases.grasp_closing import CONTACT_TOL, FingerClosing
 from pregrasp_cli.phases.grasp_contacts import HullSet, link_cores, link_region, region_contacts
@@ -278,7 +278,8 @@ class GraspSampler(FingerClosing):
         """The table edge the object overhangs most, by more than ``EDGE_OVERHANG``: its outward
         horizontal normal (3,), the object's vertices beyond it (n, 3), the overhang's centre (3,)
         (halfway between the edge and the object's outermost point, at the box centre's height) and
-        the edge's offset along the normal (m); Nones and 0 when the object overhangs no edge."""
+        the edge's offset along the normal (m); Nones and 0 when the object overhangs no edge. The
+        centre lies on the middle of the chord the object's footprint has at that depth."""
         table = self.world.scene.table
         lo = np.asarray(table.center, dtype=float) - 0.5 * np.asarray(table.size[:2], dtype=float)
         hi = np.asarray(table.center, dtype=float) + 0.5 * np.asarray(table.size[:2], dtype=float)
@@ -292,9 +293,12 @@ class GraspSampler(FingerClosing):
         outer = float(np.max(self.vertices_world @ n))
         edge = outer - depth
         overhang = self.vertices_world[self.vertices_world @ n > edge]
-        centre = overhang.mean(axis=0)
-        centre = centre + n * (0.5 * (edge + outer) - centre @ n)
-        centre[2] = self.box_center[2]
+        middle = 0.5 * (edge + outer)
+        chord = chord_midpoint(self.vertices_world, n, middle)  # on the object at that depth (a ruler
+        if chord is None:  # lying across the edge: the vertices' mean is off it)
+            centre = overhang.mean(axis=0)
+            chord = (centre + n * (middle - centre @ n))[:2]
+        centre = np.array([chord[0], chord[1], self.box_center[2]])
         return n, overhang, centre, float(edge)
 
     def _closings_for(self, grasp: GraspType, d: np.ndarray) -> list[tuple[bool, float, float, np.ndarray]]:
