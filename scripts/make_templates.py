@@ -185,12 +185,16 @@ def build() -> list[tuple[str, object]]:
     ]
     flat_manip = Manipulation(
         "flat_slide_to_edge", "flat", "slide", slide,
-        FinalRegion(rect(0.18, 0.34, -0.75, 0.55), "robot", (0.3, 0.48)),
+        # y from -0.62 to -0.13 m: where the edge pinch is reachable. Measured on the CD at the edge (35%
+        # overhang, yaw 0 and 0.7): grasped at y = -0.6, -0.5, -0.4, -0.2, -0.15 (9 of 10), at none of
+        # y = -0.7, -0.1, 0.0, 0.1, 0.2 (the arm reaches over its own base), once of 2 at y = 0.3.
+        FinalRegion(rect(0.18, 0.34, -0.62, -0.13), "robot", (0.3, 0.48)),
         ("edge_pinch", "prismatic_2_finger_pinch", "lateral_pinch"), SOURCE,
         "Slide the flat object to the table's near edge until 30-48% of its extent across the edge sticks out: "
         "enough to pinch the overhang, little enough that its centre of mass stays over the table. The "
-        "polygon straddles the near edge (x = 0.25 m in the default scene) along both sides of the robot; the "
-        "slide phase clips it to the table and the arm's reach.")
+        "polygon straddles the near edge (x = 0.25 m in the default scene) on the robot's right, from 0.13 to "
+        "0.62 m, where the edge pinch is within the arm's reach; the slide phase clips it to the table and "
+        "the arm's reach.")
     add(("category", Category("flat", "O0 flat shapes (cards, keys, CDs, rulers): too thin to grasp on the table; "
                               "slid to the table edge first. " + FRAME_NOTE,
                               tuple(p.name for p in flat_pre), (flat_manip.name,))))

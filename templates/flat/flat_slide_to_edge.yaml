@@ -10,15 +10,16 @@ constraints:
   max_targets: 50
 final_region:
   polygon:
-  - [0.18, -0.75]
-  - [0.34, -0.75]
-  - [0.34, 0.55]
-  - [0.18, 0.55]
+  - [0.18, -0.62]
+  - [0.34, -0.62]
+  - [0.34, -0.13]
+  - [0.18, -0.13]
   frame_id: robot
   overhang: [0.3, 0.48]
 grasp_types: [edge_pinch, prismatic_2_finger_pinch, lateral_pinch]
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
 description: 'Slide the flat object to the table''s near edge until 30-48% of its extent across the edge
   sticks out: enough to pinch the overhang, little enough that its centre of mass stays over the table.
-  The polygon straddles the near edge (x = 0.25 m in the default scene) along both sides of the robot;
-  the slide phase clips it to the table and the arm''s reach.'
+  The polygon straddles the near edge (x = 0.25 m in the default scene) on the robot''s right, from 0.13
+  to 0.62 m, where the edge pinch is within the arm''s reach; the slide phase clips it to the table and
+  the arm''s reach.'
