@@ -10,7 +10,7 @@ import pytest
 import trimesh
 
 from pregrasp_cli import assets, constants, hands
-from pregrasp_cli.geometry import make_transform, matrix_to_pose, pose_to_matrix, rotation_angle
+from pregrasp_cli.geometry import make_transform, matrix_to_pose, pose_to_matrix, rotation_angle, transform_points
 from pregrasp_cli.model import FinalRegion, FrictionSpec, Manipulation, ManipulationConstraints
 from pregrasp_cli.phases import slide as S
 from pregrasp_cli.phases import slide_physics as sp
@@ -47,6 +47,29 @@ def test_overhang_band_and_checks(scene):
     assert inside["in_region"] and inside["qm"] == 0.0 and 0.3 <= inside["overhang"] <= 0.45
     out = sr.pose_checks(reg, T, box)
     assert not out["in_region"] and out["qm"] < 0 and out["d_region"] == pytest.approx(0.3 - 0.27)
+
+
+def test_an_overhang_region_checks_the_final_pose_and_a_least_overhang(scene):
+    """In F means the final pose's own overhang is in bounds, whatever yaw the band was made for, and
+    sticks out at least MIN_OVERHANG: 30-48% of a ruler lying along the edge is 9-14 mm."""
+    ruler = trimesh.creation.box([0.3, 0.03, 0.003])
+    region = manip([(0.18, -0.6), (0.34, -0.6), (0.34, 0.2), (0.18, 0.2)], (0.3, 0.48))
+    across = make_transform([0.0, -0.3, 0.7215])  # long axis along x, across the edge
+    reg = sr.final_region(region, scene, ruler.vertices + across[:3, 3])
+    assert reg["min_overhang"] == sr.MIN_OVERHANG
+    at = make_transform([0.25 + 0.15 - 0.4 * 0.3, -0.3, 0.7215])  # 40% of 0.3 m out
+    assert sr.pose_checks(reg, at, ruler)["in_region"]
+    turned = at @ make_transform([0, 0, 0], [0, 0, np.sin(np.pi / 4), np.cos(np.pi / 4)])
+    check = sr.pose_checks(reg, turned, ruler)  # same centroid, now along the edge: 0% out
+    assert not check["in_region"] and check["d_region"] == 0.0 and check["qm"] < 0
+    along = sr.final_region(region, scene, transform_points(turned, ruler.vertices))
+    assert len(along["polygon"]) < 3  # 48% of 30 mm < 25 mm: no band at all
+    wide = reg | {"polygon": [[0.1, -0.5], [0.5, -0.5], [0.5, 0.0], [0.1, 0.0]]}
+    edge = turned.copy()
+    edge[0, 3] = 0.25 + 0.015 - 0.4 * 0.03  # along the edge, 40% of its 30 mm width out
+    assert 0.3 <= sr.pose_checks(wide, edge, ruler)["overhang"] <= 0.48
+    assert not sr.pose_checks(wide, edge, ruler)["in_region"]
+    assert sr.pose_checks(wide | {"min_overhang": None}, edge, ruler)["in_region"]
 
 
 def test_polygon_distance_and_sampling():

@@ -157,6 +157,23 @@ def test_slide_outside_f_is_caught(slide_plan):
     assert c["status"] == "fail" and c["value"]["distance_to_boundary"] < -0.5
 
 
+def test_an_overhang_shorter_than_the_plans_min_overhang_is_caught(slide_plan, env):
+    from pregrasp_cli.geometry import pose_to_matrix, transform_points
+    from pregrasp_cli.model import Pose
+
+    plan = copy.deepcopy(slide_plan)
+    s = plan["slide"]
+    mesh = env["trial"].obj.mesh
+    T = pose_to_matrix(Pose.from_dict(s["object_pose_final"]))
+    x = transform_points(T, mesh.vertices)[:, 0]
+    edge = float(x.min() + 0.4 * np.ptp(x))  # an edge there: 40% of the object's x extent beyond it
+    s["final_region_info"] = s["final_region_info"] | {"edge_x": edge, "overhang": [0.3, 0.48], "min_overhang": 0.0}
+    assert check(verify_plan(copy.deepcopy(plan), "ok.json"), "slide.in_region")["status"] == "pass"
+    s["final_region_info"]["min_overhang"] = float(np.ptp(x))  # more than the 40% that sticks out
+    c = check(verify_plan(plan, "short.json"), "slide.in_region")
+    assert c["status"] == "fail" and "sticks out" in c["detail"]
+
+
 def test_real_grasp_and_trajectory_checks(grasp_plan, env):
     from pregrasp_cli.store import TemplateStore
 

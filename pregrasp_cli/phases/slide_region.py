@@ -4,8 +4,9 @@ F comes from a manipulation template (a polygon in the robot base frame), is map
 clipped to the table top and to the arm's workspace (a disc of :data:`REACH` around the base
 axis, as a 32-gon), and, for templates with an ``overhang`` bound (flat objects at the table's near
 edge), clipped to the band of centroid positions whose overhang over that edge lies within the
-bounds for the object's extent across the edge. An object is in F when the centroid of its mesh,
-projected on the table, lies inside the polygon.
+bounds for the object's extent across the edge (and sticks out at least :data:`MIN_OVERHANG`). An
+object is in F when the centroid of its mesh, projected on the table, lies inside the polygon and, for
+an overhang template, its own overhang is within those bounds.
 
 ``Qm(p) = -(d(p, F) + lambda * d(p, C))`` with lambda = 1: d(p, F) is the Euclidean distance of the
 centroid to the polygon (0 inside), d(p, C) the violation of the pose constraints: tilt of the
@@ -24,6 +25,10 @@ REACH = 0.78  # m, horizontal radius around the base axis where the hand works o
 MAX_TILT = np.deg2rad(10.0)
 QM_LAMBDA = 1.0
 SUPPORT_BAND = 0.003  # m: vertices this close to the lowest one form the support footprint
+#: An overhang band also sticks out at least this far (m): the edge pinch's thumb tip (9 mm radius)
+#: passes under the object clear of the table's edge face. 30-48% of a ruler lying along the edge
+#: is 9-14 mm, which nothing can grasp.
+MIN_OVERHANG = 0.025
 
 
 def clip_convex(polygon, clip) -> np.ndarray:
@@ -72,8 +77,8 @@ def final_region(manip: Manipulation, scene: Scene, vertices_world=None) -> dict
     """F in world x-y for ``manip`` on ``scene`` (object vertices (n, 3) in the world for overhangs).
 
     Returns ``polygon`` ((k, 2) list, counter-clockwise), ``size`` (area over the placement area,
-    capped at 1), ``template``, ``overhang`` (bounds or None), ``edge`` (x of the near table edge
-    used for the overhang, or None) and ``extent`` (object extent across it).
+    capped at 1), ``template``, ``overhang`` (bounds or None), ``min_overhang`` (m, or None), ``edge``
+    (x of the near table edge used for the overhang, or None) and ``extent`` (object extent across it).
     """
     fr = manip.final_region
     base = scene.robot.base_pose
@@ -93,6 +98,7 @@ def final_region(manip: Manipulation, scene: Scene, vertices_world=None) -> dict
         o_lo, o_hi = fr.overhang
         # centroid x for an overhang fraction f of a centred extent e: edge + e/2 - f e
         x_min, x_max = edge + extent * (0.5 - o_hi), edge + extent * (0.5 - o_lo)
+        x_max = min(x_max, edge + 0.5 * extent - MIN_OVERHANG)
         poly = clip_to_rectangle(poly, (x_min, lo[1] - 1.0), (x_max, hi[1] + 1.0))
     area = polygon_area(poly) if len(poly) >= 3 else 0.0
     place = float(np.prod(scene.placement.size))
@@ -102,6 +108,7 @@ def final_region(manip: Manipulation, scene: Scene, vertices_world=None) -> dict
         "template": manip.name,
         "frame_id": "world",
         "overhang": None if fr.overhang is None else list(fr.overhang),
+        "min_overhang": None if fr.overhang is None else MIN_OVERHANG,
         "edge_x": edge,
         "extent": extent,
     }
@@ -172,17 +179,18 @@ def pose_checks(region: dict, T_world_object: np.ndarray, mesh) -> dict:
     tilt = float(tilt_angle(T_world_object[:3, :3]))
     d_f = distance(region["polygon"], c[:2])
     d_c = max(0.0, tilt - MAX_TILT)
-    over = None
-    if region.get("edge_x") is not None:
+    over, off_band = None, 0.0
+    if region.get("edge_x") is not None:  # the final pose's own overhang, whatever yaw the band was made for
         verts = transform_points(T_world_object, mesh.vertices)
         e = extent_across_edge(verts, (1.0, 0.0))
         over = float(np.clip((region["edge_x"] - verts[:, 0].min()) / max(e, 1e-9), 0.0, 1.0))
         o_lo, o_hi = region["overhang"]
-        d_c += max(0.0, o_lo - over, over - o_hi) * e
+        off_band = max(0.0, o_lo - over, over - o_hi) * e + max(0.0, (region.get("min_overhang") or 0.0) - over * e)
+        d_c += off_band
     d_f = float(min(d_f, 10.0))
     return {
         "centroid": [float(v) for v in c],
-        "in_region": bool(d_f == 0.0),
+        "in_region": bool(d_f == 0.0 and off_band == 0.0),
         "tilt": tilt,
         "upright": bool(tilt <= MAX_TILT),
         "overhang": over,

@@ -201,7 +201,8 @@ def _boundary_distance(poly: np.ndarray, p: np.ndarray) -> float:
 
 
 def check_slide_region(ctx: _Ctx) -> Check:
-    """The (replayed) final pose: mesh centroid inside F, upright within 10 deg, overhang in bounds."""
+    """The (replayed) final pose: mesh centroid inside F, upright within 10 deg, overhang in bounds
+    (and at least ``min_overhang`` m when the plan records one)."""
     s = ctx.plan["slide"]
     region = s.get("final_region") or {}
     if isinstance(region, list):  # the polygon of conventions.md; the rest of F under final_region_info
@@ -231,6 +232,9 @@ def check_slide_region(ctx: _Ctx) -> Check:
         lo, hi = region["overhang"]
         if not lo - 1e-9 <= over <= hi + 1e-9:
             problems.append(f"overhang {over:.2f} outside [{lo}, {hi}]")
+        least = region.get("min_overhang") or 0.0
+        if over * e < least - 1e-9:
+            problems.append(f"sticks out {over * e * 1000:.1f} mm < {least * 1000:.0f} mm")
     which = "replayed" if ctx.extra.get("replayed") else "recorded"
     return Check("slide.in_region", FAIL if problems else PASS, value,
                  {"max_tilt_deg": math.degrees(MAX_TILT), "overhang": region.get("overhang")},
