@@ -26,8 +26,10 @@ from pregrasp_cli.store import TemplateStore
 #: object -> (category, overhang fraction or None, [(x, y, yaw)]); with an overhang, x is replaced so that
 #: that fraction of the object's x extent lies beyond the near edge.
 POSES = {
-    "cd": ("flat", 0.35, [(0.0, -0.2, 0.0), (0.0, -0.3, 0.5), (0.0, -0.05, 0.0)]),
-    "ruler": ("flat", 0.35, [(0.0, -0.2, 1.5708), (0.0, -0.1, 1.4), (0.0, -0.3, 1.7)]),
+    "cd": ("flat", 0.35, [(0.0, -0.2, 0.0), (0.0, -0.3, 0.5), (0.0, -0.45, 0.0)]),
+    # across the edge or diagonal: lying along it, 35% of the ruler's 30 mm is 10.5 mm, below the 25 mm
+    # that F asks for (slide_region.MIN_OVERHANG)
+    "ruler": ("flat", 0.35, [(0.0, -0.2, 0.0), (0.0, -0.45, -0.6), (0.0, -0.3, 0.6)]),
     "stapler": ("light_box", None, [(0.50, -0.2, 0.0), (0.55, -0.1, 0.8), (0.45, -0.3, -0.4)]),
     "baseball_bat": ("light_box", None, [(0.55, -0.2, 1.5708), (0.50, -0.1, 1.3), (0.60, -0.25, 1.8)]),
     "dictionary": ("heavy_box", 0.25, [(0.0, -0.1, 0.0), (0.0, -0.2, 0.0), (0.0, -0.3, 0.1)]),

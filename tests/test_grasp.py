@@ -435,6 +435,26 @@ def test_edge_pinch_closes_the_thumb_under_the_overhang_and_the_fingers_on_top(s
     assert deepest >= -C.MAX_PENETRATION - 1e-6 and others
 
 
+def test_an_edge_pinch_with_the_fingers_outwards_keeps_the_thumb_beyond_the_edge(store):
+    """Fingers pointing out over a long overhang (a ruler across the edge): the thumb's joints lie
+    ``heel`` behind the grasp centre, below the palm, so the centre moves out until they clear the edge
+    face, on the ruler's chord there."""
+    world, s = _edge_sampler(store, "ruler", 0.0, -0.2, 0.0, 0.35)
+    try:
+        pinch = store.grasp_types(["edge_pinch"])[0]
+        fr = s.frame(pinch)
+        d, c = next((d, c) for d, c in s.directions(pinch) if d @ s.edge_normal > 0.9)  # fingers outwards
+        T = s.target_pose(pinch, c, 0.0, 0.0, 0.0, d)
+        centre = T[:3, :3] @ fr.centre + T[:3, 3]
+    finally:
+        world.close()
+    r = world.hand.tip_radius
+    out = centre[:2] @ s.edge_normal[:2] - s.edge_line
+    assert 0.05 < fr.heel < 0.09
+    assert out == pytest.approx(fr.heel + r)  # the thumb's joints clear the edge face by a tip radius
+    assert abs(centre[1] - (-0.2)) < 1e-6  # on the ruler's axis
+
+
 def test_a_lift_passes_only_when_every_shifted_lift_holds(monkeypatch):
     from pregrasp_cli.phases import grasp_lift as GL
 

@@ -48,6 +48,7 @@ class GraspFrame:
     aperture: float
     active: tuple[str, ...]
     reach: float = 0.0  # m, centre -> open fingertips along ``approach`` (``hand_approach: fingers``)
+    heel: float = 0.0  # m, how far the thumb's joints lie behind the centre along ``approach`` (``fingers``)
 
     def rotation_to(self, closing_world: np.ndarray, approach_world: np.ndarray) -> np.ndarray:
         """(3, 3) palm rotation in the world mapping ``closing`` -> ``closing_world`` and
@@ -66,6 +67,17 @@ def _tips_in_palm(world, joints) -> dict[str, np.ndarray]:
     world.set_joints(joints)
     T_palm_world = invert(world.link_pose(world.hand.palm_link))
     return {f.name: (T_palm_world @ np.r_[world.link_pose(f.tip_link)[:3, 3], 1.0])[:3] for f in world.hand.fingers}
+
+
+def _thumb_joints_in_palm(world, joints, thumb) -> list[np.ndarray]:
+    """Origins (palm frame) of the links the thumb's joints move, at ``joints``."""
+    world.set_joints(joints)
+    T_palm_world = invert(world.link_pose(world.hand.palm_link))
+    out = []
+    for j in thumb.joints:
+        link = world.link_name(world.robot, world.joint_index[j])
+        out.append((T_palm_world @ np.r_[world.link_pose(link)[:3, 3], 1.0])[:3])
+    return out
 
 
 def grasp_frame(world, grasp: GraspType) -> GraspFrame:
@@ -97,7 +109,11 @@ def grasp_frame(world, grasp: GraspType) -> GraspFrame:
         closing = n if closing @ n > 0 else -n
         aperture = float(abs((f_open - opened[thumb]) @ n))
         centre = closed[thumb] + 0.5 * ((f_open - closed[thumb]) @ closing) * closing
-        return GraspFrame(centre, closing, a, aperture, (thumb, *fingers), float((f_open - centre) @ a))
+        spec = next(f for f in hand.fingers if f.name == thumb)
+        links = _thumb_joints_in_palm(world, grasp.joints_open, spec) + _thumb_joints_in_palm(world, grasp.joints_closed, spec)
+        heel = max(float((centre - q) @ a) for q in links)
+        world.set_joints(grasp.joints_open)
+        return GraspFrame(centre, closing, a, aperture, (thumb, *fingers), float((f_open - centre) @ a), heel)
     a = np.asarray(hand.approach_axis, dtype=float)
     a = a - (a @ closing) * closing
     a = a / np.linalg.norm(a)

@@ -344,7 +344,16 @@ class GraspSampler(FingerClosing):
             if self.edge_normal is not None:  # the thumb's closed tip under the middle of the overhang,
                 n = self.edge_normal  # clear of the table's edge face by the tip's radius
                 point = self.overhang_centre.copy()
-                clear = self.edge_line + self.world.hand.tip_radius + 0.001
+                r = self.world.hand.tip_radius
+                clear = self.edge_line + r + 0.001
+                outer = float(np.max(self.vertices_world @ n))
+                if d @ n > 0.5 and self.edge_line + fr.heel + r <= outer - r:
+                    # fingers outwards from the table: the thumb's joints behind the centre (below the
+                    # palm, so below the top) must clear the edge as well, as far out as the object allows
+                    clear = self.edge_line + fr.heel + r
+                    chord = chord_midpoint(self.vertices_world, n, clear)
+                    if chord is not None:
+                        point[:2] = chord
                 point = point + n * max(0.0, clear - point @ n)
         elif abs(d[2]) < 0.7:  # from the side: aim at the near part (the overhang at a table edge)
             point = point - d * self.near_part(d)
