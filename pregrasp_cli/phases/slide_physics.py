@@ -39,6 +39,7 @@ from pregrasp_cli.model import JointState, ManipulationConstraints
 DT = 1.0 / 240.0  # s, the physics step (Part C item 7)
 SPEED = 0.3  # m/s of the hand along the path
 TURN_RATE = 1.5  # rad/s
+ACCEL = 0.4  # m/s^2: start and stop ramps (a 1 kg hand under a 1 N limit lagged 5 cm at a step in speed)
 SETTLE = 0.1  # s of pressing before the motion
 HOLD = 0.05  # s of pressing after the motion
 REST = 0.15  # s for the released object to come to rest
@@ -181,13 +182,42 @@ def press_force(mu_hand: float, mu_table: float, mass: float, g: float = 9.81) -
 
 
 def schedule(palm_poses: list[np.ndarray], start: float = 0.0) -> list[float]:
-    """Arrival time (s) of each palm pose at SPEED / TURN_RATE, the first at ``start``; whole time steps."""
-    ticks = [int(round(start / DT))]
+    """Arrival time (s) of each palm pose, the first at ``start``; whole time steps.
+
+    The hand moves at SPEED / TURN_RATE (whichever is slower per step), starting and stopping with
+    an acceleration of at most :data:`ACCEL` (a trapezoidal profile over the whole path), so that
+    the force-limited free hand can follow the commanded path.
+    """
+    nominal = [0.0]  # cumulative time at full speed
     for a, b in zip(palm_poses, palm_poses[1:]):
         d = float(np.linalg.norm(b[:3, 3] - a[:3, 3]))
         ang = rotation_angle(a[:3, :3], b[:3, :3])
-        ticks.append(ticks[-1] + max(1, math.ceil(max(d / SPEED, ang / TURN_RATE) / DT - 1e-6)))
+        nominal.append(nominal[-1] + max(d / SPEED, ang / TURN_RATE))
+    total = SPEED * nominal[-1]  # the path's length in speed-equivalent metres
+    ticks = [int(round(start / DT))]
+    prev = 0.0
+    for tn in nominal[1:]:
+        t = _trapezoid_time(SPEED * tn, total)
+        ticks.append(ticks[-1] + max(1, math.ceil((t - prev) / DT - 1e-6)))
+        prev = (ticks[-1] - ticks[0]) * DT
     return [n * DT for n in ticks]
+
+
+def _trapezoid_time(s: float, total: float, v: float = SPEED, a: float | None = None) -> float:
+    """Time (s) to cover ``s`` of a path of length ``total`` from rest to rest at speed ``v``, acceleration ``a``."""
+    a = ACCEL if a is None else a
+    ramp = v * v / (2.0 * a)
+    if total < 2.0 * ramp:  # a triangle: accelerate to the middle, then brake
+        half = total / 2.0
+        if s <= half:
+            return math.sqrt(2.0 * s / a)
+        return 2.0 * math.sqrt(2.0 * half / a) - math.sqrt(2.0 * max(0.0, total - s) / a)
+    if s <= ramp:
+        return math.sqrt(2.0 * s / a)
+    cruise = (total - 2.0 * ramp) / v
+    if s <= total - ramp:
+        return v / a + (s - ramp) / v
+    return 2.0 * v / a + cruise - math.sqrt(2.0 * max(0.0, total - s) / a)
 
 
 def _rotvec(R: np.ndarray) -> np.ndarray:
