@@ -153,8 +153,10 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
                 continue
         targets.append((target, yaw, reg))
     gap = float(max(0.0, min(c.distance for c in touching.values())))
+    backoff = _backoff(world, body, press_dir)
     section["press_direction"] = [float(v) for v in press_dir]
     section["press_gap"] = gap
+    section["press_backoff"] = backoff
     # nearest targets first (short pushes slip least); a side push moves the object along press_dir, so
     # targets within about 45 deg of it come before all others
     side = press_dir[2] > -0.5
@@ -191,7 +193,7 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
         times = sp.schedule(path.palm)
         extend = _corrector(world, body, mesh, path, links, hand, reg, target, manip.constraints, seed + 97 * i)
         sim = sp.push(physics_world, mesh, mass, T0, path.palm, times, hand, press_dir, friction=friction,
-                      extend=extend, max_extensions=MAX_CORRECTIONS, gap=gap)
+                      extend=extend, max_extensions=MAX_CORRECTIONS, gap=gap, backoff=backoff)
         world.set_object_pose(body, T0)
         times = sim["times"]
         check = sr.pose_checks(reg, sim["T_final"], mesh)
@@ -282,6 +284,20 @@ def _corrector(world, body: int, mesh, path, links, hand: dict, region: dict, ta
 def _edge_band(manip, scene, verts0, c0, turn: float) -> dict:
     """F of an overhang template for the object turned by ``turn`` about its centroid ``c0``."""
     return sr.final_region(manip, scene, transform_points(sp.yaw_about(c0, turn, np.zeros(3)), verts0))
+
+
+def _backoff(world, body: int, press_dir) -> float:
+    """How far (m) the hand must back off along ``-press_dir`` (3,) so that no link of it penetrates the object.
+
+    The adapted configuration may leave fingertips (or the palm) a few millimetres inside the
+    object; a free hand started there kicks the object away as the contact resolves.
+    """
+    worst = 0.0
+    for c in world.closest_points(world.robot, body, 0.0):
+        if c.distance < 0.0:
+            along = max(0.3, float(-np.dot(c.normal, press_dir)))  # depth cleared per metre of backing off
+            worst = max(worst, -c.distance / along)
+    return float(worst)
 
 
 def _swept(u0, u1) -> float:

@@ -20,7 +20,11 @@ is from above (world -z) when any finger touches the top (contact normal z >= 0.
 half the object's height (at most :data:`PRESS_DEPTH`, so a 1.2 mm CD is not pressed into the
 table), else a side push :data:`PRESS_DEPTH_SIDE` deep; the initial finger gap is added. The free
 hand does not collide with table, floor or pedestal (the kinematic path already keeps the robot
-clear of them; a finger scraping the table would take the press off the object), contacts and
+clear of them; a finger scraping the table would take the press off the object). The push starts
+gently: the object is raised until its collision shape rests on the table (:func:`rest_on_table`),
+the hand starts backed off from any penetration of the adapted pose, a press from above builds up
+over the settle, a side push only touches then and presses over the first :data:`SIDE_RAMP` s, and
+the hand accelerates at :data:`ACCEL` (:func:`schedule`). Contacts and
 constraints use an error reduction of :data:`ERP`, and contact means a finger link within 2 mm
 (Part C item 3) at the waypoint's tick.
 """
@@ -41,6 +45,8 @@ SPEED = 0.3  # m/s of the hand along the path
 TURN_RATE = 1.5  # rad/s
 ACCEL = 0.4  # m/s^2: start and stop ramps (a 1 kg hand under a 1 N limit lagged 5 cm at a step in speed)
 SETTLE = 0.1  # s of pressing before the motion
+SIDE_RAMP = 0.3  # s of motion over which a side push's press builds up (see push)
+PRESS_RAMP = 0.6  # share of SETTLE over which the press offset grows from 0 to its depth
 HOLD = 0.05  # s of pressing after the motion
 REST = 0.15  # s for the released object to come to rest
 PRESS_DEPTH = 0.02  # m: constraint target offset into the object for a press from above
@@ -262,13 +268,16 @@ def press_direction(normals, min_up: float = 0.5) -> np.ndarray:
 
 def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[np.ndarray],
          times: list[float], hand_joints: dict[str, float], press_dir, *, friction: float | None = None,
-         extend=None, max_extensions: int = 2, gap: float = 0.0) -> dict:
+         extend=None, max_extensions: int = 2, gap: float = 0.0, backoff: float = 0.0) -> dict:
     """Simulate the hand pushing the object along ``palm_poses`` (commanded at ``times``).
 
     ``world`` is reset first (fresh physics state; a World an earlier push left without its robot
     is only emptied of objects, not rebuilt). ``press_dir`` (3,) is the unit direction of
     the press (into the object); ``gap`` (m) is the fingers' distance to the object at the start
-    pose, added to the press depth so that they close it. ``extend``, if given, is called at the end of the motion with
+    pose, added to the press depth so that they close it; ``backoff`` (m) is how deep the fingers
+    penetrate the object there: the hand starts that far back along ``press_dir`` (a hand placed
+    inside the object kicks it away as the contact resolves). The press then builds up over
+    :data:`PRESS_RAMP` of :data:`SETTLE`. ``extend``, if given, is called at the end of the motion with
     the simulated object pose (4, 4) and the current time, while the hand still presses; it
     returns ``(palm_poses, times)`` (absolute times, multiples of the time step) of a verified
     correction to follow, or None (at most ``max_extensions`` times). Returns ``object_poses``
@@ -288,23 +297,34 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
         drop_robot(world)
         stiff_contacts(world, ERP)
     body = world.add_object(mesh, mass, T_world_object, friction=friction, visual=False)
+    rest_on_table(world, body, T_world_object)
     fr = world.scene.friction
     g = float(np.linalg.norm(world.scene.gravity))
     f_n = press_force(fr.hand_object, fr.object_table, mass, g)
     palm, times = list(palm_poses), [float(t) for t in times]
-    hand = FreeHand(world, palm[0], hand_joints, max_force=f_n, mass_scale=HAND_MASS_SCALE)
+    unit = np.asarray(press_dir, float) / max(np.linalg.norm(press_dir), 1e-12)
+    back = -max(0.0, float(backoff)) * unit
+    start = palm[0].copy()
+    start[:3, 3] += back
+    hand = FreeHand(world, start, hand_joints, max_force=f_n, mass_scale=HAND_MASS_SCALE)
     for other in (world.table, world.floor, world.pedestal):
         hand.ignore(other)
     finger_links = {n for n in hand.links if n != world.hand.palm_link and not n.startswith(("rh_forearm", "rh_wrist"))}
-    unit = np.asarray(press_dir, float) / max(np.linalg.norm(press_dir), 1e-12)
     if unit[2] < -0.5:  # from above: at most half the object's height, so a thin object is not pressed into the table
         height = float(np.ptp((T_world_object[:3, :3] @ np.asarray(mesh.vertices, float).T)[2]))
         press = (float(np.clip(0.5 * height, MIN_PRESS_DEPTH, PRESS_DEPTH)) + max(0.0, gap)) * unit
     else:
         press = (PRESS_DEPTH_SIDE + max(0.0, gap)) * unit
     rels = [_rotvec(a[:3, :3].T @ b[:3, :3]) for a, b in zip(palm, palm[1:])]
-    for _ in range(int(round(SETTLE / DT))):
-        hand.command(palm[0], press)
+    # a side push only touches during the settle (any press there shoves the object off the fingers before the
+    # motion starts); its press builds up over the first SIDE_RAMP s of the motion
+    side = unit[2] >= -0.5
+    settle_press = back if side else press
+    side_ramp = SIDE_RAMP if side else 0.0
+    n_settle = int(round(SETTLE / DT))
+    n_ramp = max(1, int(round(PRESS_RAMP * n_settle)))
+    for i in range(n_settle):  # the press builds up gently: a step to its full depth kicks the object away
+        hand.command(palm[0], back + (settle_press - back) * min(1.0, (i + 1) / n_ramp))
         hand.compensate_gravity()
         world.step()
     obj_poses, hand_poses, contact = [], [], []
@@ -332,7 +352,8 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
             seg = max(1, min(int(np.searchsorted(times, t - 1e-9, side="left")), len(times) - 1))
             span = max(times[seg] - times[seg - 1], 1e-12)
             s = min(1.0, max(0.0, (t - times[seg - 1]) / span))
-            hand.command(_interp(palm[seg - 1], palm[seg], s, rels[seg - 1]), press)
+            ramp = 1.0 if side_ramp <= 0 else min(1.0, t / side_ramp)
+            hand.command(_interp(palm[seg - 1], palm[seg], s, rels[seg - 1]), settle_press + ramp * (press - settle_press))
             hand.compensate_gravity()
             world.step()
             if tick % CONTACT_EVERY == 0:
@@ -372,6 +393,23 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
         "extensions": extensions,
         "T_final": T_final,
     }
+
+
+def rest_on_table(world, body: int, T_world_object: np.ndarray) -> None:
+    """Raise the new ``body`` (before any step) until its collision shape no longer sinks into the table.
+
+    A convex decomposition reaches up to 2 mm below the mesh it approximates: placed by the mesh,
+    the object sinks into the table that far, pops up several millimetres on the first steps and
+    lands tilted and moved, kicked off the fingers before the push begins (measured on the water
+    jug, the boxes and the stapler).
+    """
+    if world.table < 0:
+        return
+    depth = max([0.0] + [-c.distance for c in world.closest_points(body, world.table, 0.0)])
+    if depth > 0.0:
+        T = np.array(T_world_object, float)
+        T[2, 3] += depth
+        world.set_object_pose(body, T)
 
 
 def pose_dict(T: np.ndarray) -> dict:

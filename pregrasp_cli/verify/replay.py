@@ -157,12 +157,13 @@ def check_slide_replay(ctx: _Ctx) -> Check:
     j0 = JointState.from_dict(wps[0]["joints"], file=src, where="slide.waypoints[0].joints").as_map()
     press = np.asarray(s["press_direction"], float)
     gap = float(s.get("press_gap") or 0.0)  # the fingers' start distance, part of the commanded press depth
+    backoff = float(s.get("press_backoff") or 0.0)  # how far back the hand starts (the fingers' penetration)
     obj = ctx.trial.obj
     with _world(ctx) as world:
         arm = set(world.arm_joint_names)
         hand = {n: v for n, v in j0.items() if n not in arm}
         sim = sp.push(world, obj.mesh, obj.spec.mass, T0, palm, times, hand, press, friction=obj.spec.friction,
-                      gap=gap)
+                      gap=gap, backoff=backoff)
     errs = [_pose_error(T, _pose(w["object_pose"], f"slide.waypoints[{k}].object_pose", src))
             for k, (T, w) in enumerate(zip(sim["object_poses"], wps))]
     path_d = max(e[0] for e in errs)
