@@ -36,7 +36,7 @@ YAW_RANGE = 0.25  # rad of hand-yaw variation per target
 YAW_RANGE_EDGE = 1.6  # rad for regions with an overhang bound: the hand turns towards the near edge to reach it
 # (F then depends on the extent across the edge at the target yaw, so each target gets its own band)
 MAX_SIMULATIONS = 6
-MAX_CORRECTIONS = 2  # closed-loop corrections per push when the object misses F
+MAX_CORRECTIONS = 4  # closed-loop corrections per push when the object misses F
 CORRECT_MARGIN = 0.001  # m inside F that needs no correction
 CORRECT_CONTACT = 0.006  # m: finger-object distance accepted when verifying a correction kinematically
 MAX_CANDIDATES = 4  # distinct adapted configurations tried by slide_plan (adapt's top_k)
