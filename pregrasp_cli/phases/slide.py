@@ -46,6 +46,7 @@ CURL = 0.5  # rad knuckle flexion of the test press configuration
 WIDE_BAND = 0.5  # bands for an extent across the edge below this fraction of the largest come last
 TIP_RATIO = 0.8  # a push whose tipping ratio (slide_region.tip_ratio) exceeds this comes after all others
 EDGE_AIM = 0.75  # where across an overhang band a target lies (0: most overhang, 1: least)
+LIFT_SCALES = (0.8, 0.6, 0.4, 0.2, 0.0)  # finger opening steps of lift_fingers_off_table
 LF_CURL = 1.3  # rad: the little finger of the test press configuration is curled in (as in the flat templates)
 
 
@@ -69,6 +70,41 @@ def choose_manipulation(store, category: str, preshape: str | None = None):
     if not manips:
         raise InputError(f"no slide manipulation for category {category!r}", field="adapt.category")
     return manips[0]
+
+
+def lift_fingers_off_table(world, body: int, joints: JointState, links: list[str]) -> JointState:
+    """``joints`` with every finger that penetrates the table opened (towards 0) until it is clear.
+
+    An adapted press on a low object (a lying bat) can curl a finger down its side into the table;
+    every path from there is rejected at its first step. Each such finger's joints are scaled by
+    :data:`LIFT_SCALES` in turn; the first clear one is kept. If no finger then touches the object
+    the original ``joints`` are returned (the robot is left at the returned configuration).
+    """
+    def table_links() -> set[str]:
+        return {h[0] for h in world.robot_collisions(exclude=[body]) if h[1] == "table"}
+
+    hits = table_links()
+    if not hits:
+        return joints
+    for f in world.hand.fingers:
+        chain = {world.link_name(world.robot, world.joint_index[j]) for j in f.joints} | {f.tip_link}
+        if not chain & hits:
+            continue
+        start = world.get_joints(f.joints).as_map()
+        hi = dict(zip(f.joints, world.joint_limits(f.joints)[:, 1]))
+        # open towards 0 first, then curl towards the upper limits (a finger pointing down into the table)
+        tries = [{j: s * v for j, v in start.items()} for s in LIFT_SCALES]
+        tries += [{j: v + s * (hi[j] - v) for j, v in start.items()} for s in (0.25, 0.5, 0.75, 1.0)]
+        for q in tries:
+            world.set_joints(q)
+            if not chain & table_links():
+                break
+        else:
+            world.set_joints(start)
+    if not world.link_contacts(links, body) or table_links():
+        world.set_joints(joints)
+        return joints
+    return world.get_joints()
 
 
 def _joint_dict(arm: JointState, hand: dict[str, float]) -> dict:
@@ -97,9 +133,10 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
     T0 = pose_to_matrix(pose_initial)
     body = world.add_object(mesh, mass, T0, friction=friction, visual=False)
     world.set_joints(joints)
+    links = finger_links(world)
+    joints = lift_fingers_off_table(world, body, joints, links)
     arm = world.get_joints(world.arm_joint_names)
     hand = world.get_joints(world.hand_joint_names).as_map()
-    links = finger_links(world)
     region = sr.final_region(manip, world.scene, transform_points(T0, mesh.vertices))
     start = sr.pose_checks(region, T0, mesh)
     section: dict[str, Any] = {"final_region": region, "manipulation": manip.name, "trials": [],
