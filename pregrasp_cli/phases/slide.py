@@ -35,17 +35,18 @@ from pregrasp_cli.phases import slide_region as sr
 YAW_RANGE = 0.25  # rad of hand-yaw variation per target
 YAW_RANGE_EDGE = 1.6  # rad for regions with an overhang bound: the hand turns towards the near edge to reach it
 # (F then depends on the extent across the edge at the target yaw, so each target gets its own band)
-MAX_SIMULATIONS = 3
-MAX_CORRECTIONS = 2  # closed-loop corrections per push when the object misses F
+MAX_SIMULATIONS = 6
+MAX_CORRECTIONS = 4  # closed-loop corrections per push when the object misses F
 CORRECT_MARGIN = 0.001  # m inside F that needs no correction
 CORRECT_CONTACT = 0.006  # m: finger-object distance accepted when verifying a correction kinematically
-MAX_CANDIDATES = 4  # distinct adapted configurations tried by slide_plan (adapt's top_k)
+MAX_CANDIDATES = 6  # distinct adapted configurations tried by slide_plan (adapt's top_k full ones and its 2c relocations)
 PUSH_COS = 0.7  # a side push tries targets within about 45 deg of its push direction first
 PULL_COS = -0.2  # ... and none more than about 100 deg away from it
 CURL = 0.5  # rad knuckle flexion of the test press configuration
 WIDE_BAND = 0.5  # bands for an extent across the edge below this fraction of the largest come last
 TIP_RATIO = 0.8  # a push whose tipping ratio (slide_region.tip_ratio) exceeds this comes after all others
 EDGE_AIM = 0.75  # where across an overhang band a target lies (0: most overhang, 1: least)
+LIFT_SCALES = (0.8, 0.6, 0.4, 0.2, 0.0)  # finger opening steps of lift_fingers_off_table
 LF_CURL = 1.3  # rad: the little finger of the test press configuration is curled in (as in the flat templates)
 
 
@@ -69,6 +70,41 @@ def choose_manipulation(store, category: str, preshape: str | None = None):
     if not manips:
         raise InputError(f"no slide manipulation for category {category!r}", field="adapt.category")
     return manips[0]
+
+
+def lift_fingers_off_table(world, body: int, joints: JointState, links: list[str]) -> JointState:
+    """``joints`` with every finger that penetrates the table opened (towards 0) until it is clear.
+
+    An adapted press on a low object (a lying bat) can curl a finger down its side into the table;
+    every path from there is rejected at its first step. Each such finger's joints are scaled by
+    :data:`LIFT_SCALES` in turn; the first clear one is kept. If no finger then touches the object
+    the original ``joints`` are returned (the robot is left at the returned configuration).
+    """
+    def table_links() -> set[str]:
+        return {h[0] for h in world.robot_collisions(exclude=[body]) if h[1] == "table"}
+
+    hits = table_links()
+    if not hits:
+        return joints
+    for f in world.hand.fingers:
+        chain = {world.link_name(world.robot, world.joint_index[j]) for j in f.joints} | {f.tip_link}
+        if not chain & hits:
+            continue
+        start = world.get_joints(f.joints).as_map()
+        hi = dict(zip(f.joints, world.joint_limits(f.joints)[:, 1]))
+        # open towards 0 first, then curl towards the upper limits (a finger pointing down into the table)
+        tries = [{j: s * v for j, v in start.items()} for s in LIFT_SCALES]
+        tries += [{j: v + s * (hi[j] - v) for j, v in start.items()} for s in (0.25, 0.5, 0.75, 1.0)]
+        for q in tries:
+            world.set_joints(q)
+            if not chain & table_links():
+                break
+        else:
+            world.set_joints(start)
+    if not world.link_contacts(links, body) or table_links():
+        world.set_joints(joints)
+        return joints
+    return world.get_joints()
 
 
 def _joint_dict(arm: JointState, hand: dict[str, float]) -> dict:
@@ -97,9 +133,10 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
     T0 = pose_to_matrix(pose_initial)
     body = world.add_object(mesh, mass, T0, friction=friction, visual=False)
     world.set_joints(joints)
+    links = finger_links(world)
+    joints = lift_fingers_off_table(world, body, joints, links)
     arm = world.get_joints(world.arm_joint_names)
     hand = world.get_joints(world.hand_joint_names).as_map()
-    links = finger_links(world)
     region = sr.final_region(manip, world.scene, transform_points(T0, mesh.vertices))
     start = sr.pose_checks(region, T0, mesh)
     section: dict[str, Any] = {"final_region": region, "manipulation": manip.name, "trials": [],
@@ -153,8 +190,10 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
                 continue
         targets.append((target, yaw, reg))
     gap = float(max(0.0, min(c.distance for c in touching.values())))
+    backoff = _backoff(world, body, press_dir)
     section["press_direction"] = [float(v) for v in press_dir]
     section["press_gap"] = gap
+    section["press_backoff"] = backoff
     # nearest targets first (short pushes slip least); a side push moves the object along press_dir, so
     # targets within about 45 deg of it come before all others
     side = press_dir[2] > -0.5
@@ -191,7 +230,7 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
         times = sp.schedule(path.palm)
         extend = _corrector(world, body, mesh, path, links, hand, reg, target, manip.constraints, seed + 97 * i)
         sim = sp.push(physics_world, mesh, mass, T0, path.palm, times, hand, press_dir, friction=friction,
-                      extend=extend, max_extensions=MAX_CORRECTIONS, gap=gap)
+                      extend=extend, max_extensions=MAX_CORRECTIONS, gap=gap, backoff=backoff)
         world.set_object_pose(body, T0)
         times = sim["times"]
         check = sr.pose_checks(reg, sim["T_final"], mesh)
@@ -282,6 +321,20 @@ def _corrector(world, body: int, mesh, path, links, hand: dict, region: dict, ta
 def _edge_band(manip, scene, verts0, c0, turn: float) -> dict:
     """F of an overhang template for the object turned by ``turn`` about its centroid ``c0``."""
     return sr.final_region(manip, scene, transform_points(sp.yaw_about(c0, turn, np.zeros(3)), verts0))
+
+
+def _backoff(world, body: int, press_dir) -> float:
+    """How far (m) the hand must back off along ``-press_dir`` (3,) so that no link of it penetrates the object.
+
+    The adapted configuration may leave fingertips (or the palm) a few millimetres inside the
+    object; a free hand started there kicks the object away as the contact resolves.
+    """
+    worst = 0.0
+    for c in world.closest_points(world.robot, body, 0.0):
+        if c.distance < 0.0:
+            along = max(0.3, float(-np.dot(c.normal, press_dir)))  # depth cleared per metre of backing off
+            worst = max(worst, -c.distance / along)
+    return float(worst)
 
 
 def _swept(u0, u1) -> float:
