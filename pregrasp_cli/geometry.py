@@ -109,7 +109,8 @@ def outward(axis_xy, point_xy) -> np.ndarray:
 
 def chord_midpoint(points_xy, normal_xy, offset: float) -> np.ndarray | None:
     """(2,) midpoint of the chord that the line ``p . normal_xy = offset`` cuts from the convex hull of
-    ``points_xy`` (n, 2); None when the line misses the hull (or the points span no area)."""
+    ``points_xy`` ((n, 2), or (n, 3) world points whose x-y is used); None when the line misses the
+    hull (or the points span no area)."""
     pts = np.asarray(points_xy, dtype=float)[:, :2]
     n = np.asarray(normal_xy, dtype=float)[:2]
     try:

@@ -74,10 +74,10 @@ THUMB_TUCKED = (0.3, 0.5, 0.0, 0.3, 0.5)
 THUMB_RAISED = (0.0, 0.25, 0.0, 0.0, 0.1)  # kept off the surface, along the index
 # The little finger folded flat (no palm cup, LFJ5 = 0): cupped, it folds into the curled ring finger.
 LF_CURLED = (0.0, 0.0, 1.3, 1.3)
-# Abduction (J4) spreading a finger away from the middle finger. In this hand's URDF a positive J4
-# turns the index, ring and little fingers all the same way, towards the middle one for the index
-# (measured: index at +0.25 meets the middle finger, ring at +0.25 too); the little finger spreads
-# away from the ring one at its negative limit, with no palm cup.
+# Abduction (J4) spreading a finger away from the middle finger. In this hand's URDF FFJ4 turns about
+# -y and RFJ4/LFJ4 about +y, so a positive J4 moves each of them towards the middle finger (measured:
+# the index at +0.25 meets the middle finger, the ring at +0.25 too): spread is negative J4, the
+# little finger at its negative limit and with no palm cup (cupped, it crosses under the ring one).
 SPREAD = (-0.25,)
 LF_SPREAD = (0.0, -0.349)
 

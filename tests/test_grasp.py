@@ -216,17 +216,18 @@ def test_no_five_finger_template_opens_with_fingers_inside_each_other(store, tri
     world = open_world(trial)
     try:
         others = [b for b in world.bodies() if b != world.robot]
-        hits = {}
+        hits, checked = {}, 0
         for g in store.grasp_types():
             if g.hand != "five-finger":
                 continue
+            checked += 1
             world.set_joints(g.joints_open)
             hand = [h for h in world.robot_collisions(exclude=others) if h[0].startswith("rh_") and h[1].startswith("rh_")]
             if hand:
                 hits[g.name] = hand[0]
     finally:
         world.close()
-    assert hits == {}
+    assert checked >= 10 and hits == {}
 
 
 def _jug_sampler(x: float, y: float):
@@ -439,20 +440,30 @@ def test_an_edge_pinch_with_the_fingers_outwards_keeps_the_thumb_beyond_the_edge
     """Fingers pointing out over a long overhang (a ruler across the edge): the thumb's joints lie
     ``heel`` behind the grasp centre, below the palm, so the centre moves out until they clear the edge
     face, on the ruler's chord there."""
-    world, s = _edge_sampler(store, "ruler", 0.0, -0.2, 0.0, 0.35)
+    yaw = 0.6  # diagonal: the vertices' mean of the overhang, moved to a depth, is off the ruler
+    world, s = _edge_sampler(store, "ruler", 0.0, -0.2, yaw, 0.35)
     try:
         pinch = store.grasp_types(["edge_pinch"])[0]
         fr = s.frame(pinch)
         d, c = next((d, c) for d, c in s.directions(pinch) if d @ s.edge_normal > 0.9)  # fingers outwards
         T = s.target_pose(pinch, c, 0.0, 0.0, 0.0, d)
         centre = T[:3, :3] @ fr.centre + T[:3, 3]
+        short, s2 = _edge_sampler(store, "cd", 0.0, -0.2, 0.0, 0.35)  # 42 mm out: too short for it
+        try:
+            cd_outwards = [v for v in s2.approaches(pinch) if v @ s2.edge_normal > 0.9]
+        finally:
+            short.close()
     finally:
         world.close()
     r = world.hand.tip_radius
     out = centre[:2] @ s.edge_normal[:2] - s.edge_line
     assert 0.05 < fr.heel < 0.09
     assert out == pytest.approx(fr.heel + r)  # the thumb's joints clear the edge face by a tip radius
-    assert abs(centre[1] - (-0.2)) < 1e-6  # on the ruler's axis
+    R = s.canonical.T_world_canonical[:3, :3]
+    axis = R[:, int(np.argmax(s.canonical.dims))]  # the ruler's long axis, through its box centre
+    off = (centre - s.box_center)[:2]
+    assert abs(off @ np.array([-axis[1], axis[0]])) < 0.005  # on the 30 mm ruler, near its axis
+    assert cd_outwards == []
 
 
 def test_a_lift_passes_only_when_every_shifted_lift_holds(monkeypatch):

@@ -64,11 +64,15 @@ def test_an_overhang_region_checks_the_final_pose_and_a_least_overhang(scene):
     assert not check["in_region"] and check["d_region"] == 0.0 and check["qm"] < 0
     along = sr.final_region(region, scene, transform_points(turned, ruler.vertices))
     assert len(along["polygon"]) < 3  # 48% of 30 mm < 25 mm: no band at all
+    uncapped = sr.final_region(region, scene, transform_points(turned, ruler.vertices), least=False)
+    assert len(uncapped["polygon"]) >= 3 and uncapped["min_overhang"] == sr.MIN_OVERHANG  # the slide's first look
     wide = reg | {"polygon": [[0.1, -0.5], [0.5, -0.5], [0.5, 0.0], [0.1, 0.0]]}
     edge = turned.copy()
     edge[0, 3] = 0.25 + 0.015 - 0.4 * 0.03  # along the edge, 40% of its 30 mm width out
     assert 0.3 <= sr.pose_checks(wide, edge, ruler)["overhang"] <= 0.48
-    assert not sr.pose_checks(wide, edge, ruler)["in_region"]
+    short = sr.pose_checks(wide, edge, ruler)
+    assert not short["in_region"] and short["off_band"] == pytest.approx(sr.MIN_OVERHANG - 0.012, abs=1e-6)
+    assert "misses its band by 13.0 mm" in S._why(short, 1.0, 0.95)
     assert sr.pose_checks(wide | {"min_overhang": None}, edge, ruler)["in_region"]
 
 

@@ -40,6 +40,11 @@ class GraspFrame:
         Thumb-to-fingers distance at ``joints_open``.
     active : tuple of str
         Names of the digits taking part.
+    reach : float
+        ``hand_approach: fingers``: centre -> open fingertips along ``approach`` (m).
+    heel : float
+        ``hand_approach: fingers``: how far the origins of the links the thumb's joints move lie
+        behind the centre along ``approach`` (m), open or closed.
     """
 
     centre: np.ndarray
@@ -47,8 +52,8 @@ class GraspFrame:
     approach: np.ndarray
     aperture: float
     active: tuple[str, ...]
-    reach: float = 0.0  # m, centre -> open fingertips along ``approach`` (``hand_approach: fingers``)
-    heel: float = 0.0  # m, how far the thumb's joints lie behind the centre along ``approach`` (``fingers``)
+    reach: float = 0.0
+    heel: float = 0.0
 
     def rotation_to(self, closing_world: np.ndarray, approach_world: np.ndarray) -> np.ndarray:
         """(3, 3) palm rotation in the world mapping ``closing`` -> ``closing_world`` and
@@ -110,7 +115,7 @@ def grasp_frame(world, grasp: GraspType) -> GraspFrame:
         aperture = float(abs((f_open - opened[thumb]) @ n))
         centre = closed[thumb] + 0.5 * ((f_open - closed[thumb]) @ closing) * closing
         spec = next(f for f in hand.fingers if f.name == thumb)
-        links = _thumb_joints_in_palm(world, grasp.joints_open, spec) + _thumb_joints_in_palm(world, grasp.joints_closed, spec)
+        links = [q for js in (grasp.joints_open, grasp.joints_closed) for q in _thumb_joints_in_palm(world, js, spec)]
         heel = max(float((centre - q) @ a) for q in links)
         world.set_joints(grasp.joints_open)
         return GraspFrame(centre, closing, a, aperture, (thumb, *fingers), float((f_open - centre) @ a), heel)

@@ -12,8 +12,9 @@ fingers at ``joints_open``, starts ``STANDOFF`` back along the approach from the
 the grasp centre ``GRASP_DEPTH`` inside the face met along the approach (from the side and from
 above alike: a tall object's top is far above its box centre), and moves forward (conservative
 advancement, every step by arm IK) until a hand link touches the object or the table, or, from
-above, the grasp centre reaches the box centre. Each finger then closes from ``joints_open`` towards ``joints_closed`` and stops
-at the object, the table or another finger (a step that would push it in is bisected).
+above, the grasp centre reaches the box centre. Each finger then closes from ``joints_open``
+towards ``joints_closed`` and stops at the object, the table or another finger (a step that would
+push it in is bisected).
 
 At a table edge (the object overhangs it by more than ``EDGE_OVERHANG``) side approaches come
 from the overhang first: straight across the edge, then along it both ways. A ``fingers``
@@ -59,8 +60,9 @@ MAX_APPROACH_STEPS = 40
 CONTACT_REGIONS = True
 #: An object sticking out this far (m) over a table edge is grasped from that edge first.
 EDGE_OVERHANG = 0.01
-#: From the side, the grasp centre is aimed this far (m) into the object's near face; the hand
-#: then keeps approaching until it touches the object or the table (at most the object's depth).
+#: The grasp centre is aimed this far (m) into the face met along the approach (the near face from
+#: the side, the top from above); the hand then keeps approaching until it touches the object or
+#: the table (from the side at most the object's size, from above down to the box centre).
 GRASP_DEPTH = 0.02
 #: (swings deg, pitches deg, offsets as fractions of the object's extent, all closings?) per level
 LEVELS = (
@@ -233,8 +235,8 @@ class GraspSampler(FingerClosing):
                 n, h = self.edge_normal, np.linalg.norm(d[:2])
                 along = np.cross((0.0, 0.0, 1.0), n)
                 edge = [-n * h, along * h, -along * h]
-                if grasp.hand_approach == "fingers":  # also from the table: palm inland, fingers outwards
-                    edge.append(n * h)
+                if grasp.hand_approach == "fingers" and self._outward_fits(grasp):
+                    edge.append(n * h)  # also from the table: palm inland, fingers outwards
                 for v in edge:
                     v[2] = d[2]
                 out[:0] = [v / np.linalg.norm(v) for v in edge]
@@ -243,6 +245,14 @@ class GraspSampler(FingerClosing):
             if all(v @ k < np.cos(np.radians(10.0)) for k in kept):
                 kept.append(v)
         return kept, kept[-1] is mirror
+
+    def _outward_fits(self, grasp: GraspType) -> bool:
+        """Whether the object sticks out far enough for a ``fingers`` template pointing outwards: the
+        thumb's joints (``heel`` behind the grasp centre) clear the edge face and its tip is still under
+        the object."""
+        r = self.world.hand.tip_radius
+        outer = float(np.max(self.vertices_world @ self.edge_normal))
+        return self.edge_line + max(self.frame(grasp).heel, 0.0) + r <= outer - r
 
     def directions(self, grasp: GraspType) -> list[tuple[np.ndarray, np.ndarray]]:
         """(approach, closing) world pairs of ``grasp`` (cached): each approach of :meth:`approaches`
@@ -294,8 +304,9 @@ class GraspSampler(FingerClosing):
         edge = outer - depth
         overhang = self.vertices_world[self.vertices_world @ n > edge]
         middle = 0.5 * (edge + outer)
-        chord = chord_midpoint(self.vertices_world, n, middle)  # on the object at that depth (a ruler
-        if chord is None:  # lying across the edge: the vertices' mean is off it)
+        # on the object at that depth (for a ruler lying across the edge the vertices' mean is off it)
+        chord = chord_midpoint(self.vertices_world, n, middle)
+        if chord is None:
             centre = overhang.mean(axis=0)
             chord = (centre + n * (middle - centre @ n))[:2]
         centre = np.array([chord[0], chord[1], self.box_center[2]])
@@ -324,7 +335,8 @@ class GraspSampler(FingerClosing):
 
     def target_pose(self, grasp: GraspType, closing: np.ndarray, swing: float, pitch: float,
                     offset: float, approach: np.ndarray | None = None) -> np.ndarray:
-        """(4, 4) palm pose putting the grasp centre on the (shifted) box centre (``approach``
+        """(4, 4) palm pose putting the grasp centre ``GRASP_DEPTH`` inside the face met along the
+        approach (an edge pinch: under the overhang's centre), shifted by ``offset`` (``approach``
         defaults to the template's)."""
         fr = self.frame(grasp)
         d = self.approach_world(grasp) if approach is None else np.asarray(approach, dtype=float)
@@ -346,11 +358,10 @@ class GraspSampler(FingerClosing):
                 point = self.overhang_centre.copy()
                 r = self.world.hand.tip_radius
                 clear = self.edge_line + r + 0.001
-                outer = float(np.max(self.vertices_world @ n))
-                if d @ n > 0.5 and self.edge_line + fr.heel + r <= outer - r:
-                    # fingers outwards from the table: the thumb's joints behind the centre (below the
-                    # palm, so below the top) must clear the edge as well, as far out as the object allows
-                    clear = self.edge_line + fr.heel + r
+                if d @ n > 0.5 and self._outward_fits(grasp):
+                    # fingers outwards from the table: the thumb's joints behind the centre, which close
+                    # down past the top, must clear the edge face as well
+                    clear = max(clear, self.edge_line + fr.heel + r)
                     chord = chord_midpoint(self.vertices_world, n, clear)
                     if chord is not None:
                         point[:2] = chord
@@ -455,8 +466,10 @@ class GraspSampler(FingerClosing):
             return sample
         sample.pregrasp = w.get_joints()
         travel = 0.0
-        # a top approach ends with the grasp centre on the box centre at the latest
-        limit = STANDOFF + (2 * self.radius if abs(d[2]) < 0.7 or ray is not None else self.near_part(d))
+        # a top approach ends with the grasp centre on the box centre at the latest (an edge pinch's
+        # centre is at the box centre's height already)
+        down = 0.0 if grasp.hand_approach == "fingers" else self.near_part(d)
+        limit = STANDOFF + (2 * self.radius if abs(d[2]) < 0.7 or ray is not None else down)
         for _ in range(MAX_APPROACH_STEPS):
             dist = self._distance(self.hand_links, table=True)
             if dist <= CONTACT_TOL or travel >= limit - 1e-9:

@@ -137,7 +137,8 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
     joints = lift_fingers_off_table(world, body, joints, links)
     arm = world.get_joints(world.arm_joint_names)
     hand = world.get_joints(world.hand_joint_names).as_map()
-    region = sr.final_region(manip, world.scene, transform_points(T0, mesh.vertices))
+    # the band as the object lies (uncapped: a ruler lying along the edge is turned across it below)
+    region = sr.final_region(manip, world.scene, transform_points(T0, mesh.vertices), least=False)
     start = sr.pose_checks(region, T0, mesh)
     section: dict[str, Any] = {"final_region": region, "manipulation": manip.name, "trials": [],
                                "object_pose_initial": pose_initial.to_dict()}
@@ -385,7 +386,7 @@ def candidate_ranks(world, manips: list, mesh, mass: float, pose_initial: Pose, 
             ranks.append(3)
             continue
         press = sp.press_direction([c.normal for c in touching.values()])
-        region = sr.final_region(manip, world.scene, verts)
+        region = sr.final_region(manip, world.scene, verts, least=False)
         d = sr.nearest_point(region["polygon"], c0[:2]) - c0[:2]
         if len(region["polygon"]) < 3 or np.linalg.norm(d) < 1e-3:
             ranks.append(0)
@@ -403,8 +404,10 @@ def _cos(u, v) -> float:
 
 def _why(check: dict, frac: float, need: float) -> str:
     parts = []
-    if not check["in_region"]:
+    if check["d_region"] > 0.0:
         parts.append(f"object {check['d_region']:.3f} m outside F")
+    if check.get("off_band", 0.0) > 0.0:
+        parts.append(f"overhang {check['overhang']:.2f} misses its band by {check['off_band'] * 1000:.1f} mm")
     if not check["upright"]:
         parts.append(f"tilted {np.degrees(check['tilt']):.1f} deg")
     if frac < need:

@@ -29,6 +29,8 @@ SUPPORT_BAND = 0.003  # m: vertices this close to the lowest one form the suppor
 #: passes under the object clear of the table's edge face. 30-48% of a ruler lying along the edge
 #: is 9-14 mm, which nothing can grasp.
 MIN_OVERHANG = 0.025
+#: A band narrower than this (m) across the edge is empty: no slide places an object that finely.
+MIN_BAND = 0.003
 
 
 def clip_convex(polygon, clip) -> np.ndarray:
@@ -73,8 +75,12 @@ def extent_across_edge(vertices_world, axis) -> float:
     return float(d.max() - d.min())
 
 
-def final_region(manip: Manipulation, scene: Scene, vertices_world=None) -> dict:
+def final_region(manip: Manipulation, scene: Scene, vertices_world=None, *, least: bool = True) -> dict:
     """F in world x-y for ``manip`` on ``scene`` (object vertices (n, 3) in the world for overhangs).
+
+    ``least=False`` leaves the band uncapped by :data:`MIN_OVERHANG` (the slide's first look at F, for
+    an object that it will turn across the edge); the region still records ``min_overhang``, so that
+    :func:`pose_checks` applies it either way.
 
     Returns ``polygon`` ((k, 2) list, counter-clockwise), ``size`` (area over the placement area,
     capped at 1), ``template``, ``overhang`` (bounds or None), ``min_overhang`` (m, or None), ``edge``
@@ -98,8 +104,10 @@ def final_region(manip: Manipulation, scene: Scene, vertices_world=None) -> dict
         o_lo, o_hi = fr.overhang
         # centroid x for an overhang fraction f of a centred extent e: edge + e/2 - f e
         x_min, x_max = edge + extent * (0.5 - o_hi), edge + extent * (0.5 - o_lo)
-        x_max = min(x_max, edge + 0.5 * extent - MIN_OVERHANG)
-        poly = clip_to_rectangle(poly, (x_min, lo[1] - 1.0), (x_max, hi[1] + 1.0))
+        if least:
+            x_max = min(x_max, edge + 0.5 * extent - MIN_OVERHANG)
+        poly = (clip_to_rectangle(poly, (x_min, lo[1] - 1.0), (x_max, hi[1] + 1.0)) if x_max - x_min >= MIN_BAND
+                else np.zeros((0, 2)))
     area = polygon_area(poly) if len(poly) >= 3 else 0.0
     place = float(np.prod(scene.placement.size))
     return {
@@ -171,7 +179,8 @@ def pose_checks(region: dict, T_world_object: np.ndarray, mesh) -> dict:
     """Where an object pose stands with respect to F and the pose constraints, and its Qm.
 
     Returns ``centroid`` (3,), ``in_region``, ``tilt`` (rad), ``upright`` (tilt <= 10 deg),
-    ``overhang`` (fraction over the near edge or None), ``d_region``, ``d_constraints``, ``qm``.
+    ``overhang`` (fraction over the near edge or None), ``off_band`` (m the overhang misses its bounds
+    by, 0 without a band), ``d_region``, ``d_constraints``, ``qm``.
     """
     from pregrasp_cli.geometry import tilt_angle
 
@@ -185,12 +194,13 @@ def pose_checks(region: dict, T_world_object: np.ndarray, mesh) -> dict:
         e = extent_across_edge(verts, (1.0, 0.0))
         over = float(np.clip((region["edge_x"] - verts[:, 0].min()) / max(e, 1e-9), 0.0, 1.0))
         o_lo, o_hi = region["overhang"]
-        off_band = max(0.0, o_lo - over, over - o_hi) * e + max(0.0, (region.get("min_overhang") or 0.0) - over * e)
+        off_band = max(0.0, (o_lo - over) * e, (over - o_hi) * e, (region.get("min_overhang") or 0.0) - over * e)
         d_c += off_band
     d_f = float(min(d_f, 10.0))
     return {
         "centroid": [float(v) for v in c],
         "in_region": bool(d_f == 0.0 and off_band == 0.0),
+        "off_band": float(off_band),
         "tilt": tilt,
         "upright": bool(tilt <= MAX_TILT),
         "overhang": over,

@@ -238,7 +238,8 @@ def check_slide_region(ctx: _Ctx) -> Check:
             problems.append(f"sticks out {over * e * 1000:.1f} mm < {least * 1000:.0f} mm")
     which = "replayed" if ctx.extra.get("replayed") else "recorded"
     return Check("slide.in_region", FAIL if problems else PASS, value,
-                 {"max_tilt_deg": math.degrees(MAX_TILT), "overhang": region.get("overhang")},
+                 {"max_tilt_deg": math.degrees(MAX_TILT), "overhang": region.get("overhang"),
+                  "min_overhang": region.get("min_overhang")},
                  f"own point-in-polygon on the {which} final pose", "; ".join(problems))
 
 
