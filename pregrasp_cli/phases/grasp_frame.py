@@ -68,21 +68,21 @@ class GraspFrame:
         return world @ palm.T
 
 
-def _tips_in_palm(world, joints) -> dict[str, np.ndarray]:
+def _in_palm(world, joints, links) -> list[np.ndarray]:
+    """Origins (palm frame) of ``links`` (names) at ``joints``."""
     world.set_joints(joints)
     T_palm_world = invert(world.link_pose(world.hand.palm_link))
-    return {f.name: (T_palm_world @ np.r_[world.link_pose(f.tip_link)[:3, 3], 1.0])[:3] for f in world.hand.fingers}
+    return [(T_palm_world @ np.r_[world.link_pose(n)[:3, 3], 1.0])[:3] for n in links]
+
+
+def _tips_in_palm(world, joints) -> dict[str, np.ndarray]:
+    fingers = world.hand.fingers
+    return dict(zip((f.name for f in fingers), _in_palm(world, joints, [f.tip_link for f in fingers])))
 
 
 def _thumb_joints_in_palm(world, joints, thumb) -> list[np.ndarray]:
     """Origins (palm frame) of the links the thumb's joints move, at ``joints``."""
-    world.set_joints(joints)
-    T_palm_world = invert(world.link_pose(world.hand.palm_link))
-    out = []
-    for j in thumb.joints:
-        link = world.link_name(world.robot, world.joint_index[j])
-        out.append((T_palm_world @ np.r_[world.link_pose(link)[:3, 3], 1.0])[:3])
-    return out
+    return _in_palm(world, joints, [world.link_name(world.robot, world.joint_index[j]) for j in thumb.joints])
 
 
 def grasp_frame(world, grasp: GraspType) -> GraspFrame:

@@ -176,7 +176,8 @@ class GraspSampler(FingerClosing):
         self._frames: dict[str, GraspFrame] = {}
         # grasp type -> its (approach, closing) pairs and how many come before the mirrored approach
         self._closings: dict[str, tuple[list[tuple[np.ndarray, np.ndarray]], int]] = {}
-        self.edge_normal, self.overhang_vertices, self.overhang_centre, self.edge_line = self._edge()
+        (self.edge_normal, self.overhang_vertices, self.overhang_centre, self.edge_line,
+         self.edge_outer) = self._edge()
         info = world.objects.get(body)
         self.hulls = (HullSet.of_object(mesh, info.collision, info.decomposition)
                       if CONTACT_REGIONS and mesh is not None and info is not None else None)
@@ -251,8 +252,7 @@ class GraspSampler(FingerClosing):
         thumb's joints (``heel`` behind the grasp centre) clear the edge face and its tip is still under
         the object."""
         r = self.world.hand.tip_radius
-        outer = float(np.max(self.vertices_world @ self.edge_normal))
-        return self.edge_line + max(self.frame(grasp).heel, 0.0) + r <= outer - r
+        return self.edge_line + max(self.frame(grasp).heel, 0.0) + r <= self.edge_outer - r
 
     def directions(self, grasp: GraspType) -> list[tuple[np.ndarray, np.ndarray]]:
         """(approach, closing) world pairs of ``grasp`` (cached): each approach of :meth:`approaches`
@@ -284,11 +284,12 @@ class GraspSampler(FingerClosing):
         first = self.directions(grasp)[0][0] if self.directions(grasp) else None
         return [c for d, c in self.directions(grasp) if d is first]
 
-    def _edge(self) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None, float]:
+    def _edge(self) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None, float, float]:
         """The table edge the object overhangs most, by more than ``EDGE_OVERHANG``: its outward
         horizontal normal (3,), the object's vertices beyond it (n, 3), the overhang's centre (3,)
         (halfway between the edge and the object's outermost point, at the box centre's height) and
-        the edge's offset along the normal (m); Nones and 0 when the object overhangs no edge. The
+        the offsets along the normal of the edge and of the object's outermost point (m); Nones and 0s
+        when the object overhangs no edge. The
         centre lies on the middle of the chord the object's footprint has at that depth."""
         table = self.world.scene.table
         lo = np.asarray(table.center, dtype=float) - 0.5 * np.asarray(table.size[:2], dtype=float)
@@ -298,7 +299,7 @@ class GraspSampler(FingerClosing):
                   (float(np.max(lo[1] - xy[:, 1])), (0.0, -1.0)), (float(np.max(xy[:, 1] - hi[1])), (0.0, 1.0))]
         depth, normal = max(beyond)
         if depth <= EDGE_OVERHANG:
-            return None, None, None, 0.0
+            return None, None, None, 0.0, 0.0
         n = np.array([*normal, 0.0])
         outer = float(np.max(self.vertices_world @ n))
         edge = outer - depth
@@ -310,7 +311,7 @@ class GraspSampler(FingerClosing):
             centre = overhang.mean(axis=0)
             chord = (centre + n * (middle - centre @ n))[:2]
         centre = np.array([chord[0], chord[1], self.box_center[2]])
-        return n, overhang, centre, float(edge)
+        return n, overhang, centre, float(edge), outer
 
     def _closings_for(self, grasp: GraspType, d: np.ndarray) -> list[tuple[bool, float, float, np.ndarray]]:
         R = self.canonical.T_world_canonical[:3, :3]
