@@ -2,8 +2,8 @@
 
 Objects are placed directly at poses inside their final regions (default scene, near edge at
 x = 0.25 m): flat objects overhanging the edge by about a third (flat_slide_to_edge), heavy boxes
-overhanging it by 15-35% (heavy_box_slide_to_edge), light boxes and cylinders in the reach
-regions. ``--direct`` runs the context-free baseline on the flat objects in the middle of the table.
+overhanging it by a third (heavy_box_slide_to_edge) and the cookie tin by 31% (cylinder_slide_to_edge),
+light boxes and the water jug in the reach regions. ``--direct`` runs the context-free baseline on the flat objects in the middle of the table.
 
     python benchmarks/bench_grasp.py [--max-level N] [--direct] [--time-cap S] [--only NAME] [--scene S]
 """
@@ -32,9 +32,12 @@ POSES = {
     "ruler": ("flat", 0.35, [(0.0, -0.2, 0.0), (0.0, -0.45, -0.6), (0.0, -0.3, 0.6)]),
     "stapler": ("light_box", None, [(0.50, -0.2, 0.0), (0.55, -0.1, 0.8), (0.45, -0.3, -0.4)]),
     "baseball_bat": ("light_box", None, [(0.55, -0.2, 1.5708), (0.50, -0.1, 1.3), (0.60, -0.25, 1.8)]),
-    "dictionary": ("heavy_box", 0.25, [(0.0, -0.1, 0.0), (0.0, -0.2, 0.0), (0.0, -0.3, 0.1)]),
-    "food_box": ("heavy_box", 0.25, [(0.0, -0.2, 1.5708), (0.0, -0.1, 1.5708), (0.0, -0.3, 1.4)]),
-    "cookie_tin": ("cylinder", None, [(0.55, -0.2, 0.0), (0.50, -0.1, 0.0), (0.60, -0.3, 0.0)]),
+    # heavy boxes across heavy_box_slide_to_edge (30-40% overhanging, y from -0.58 to -0.18), each with its
+    # long side across the edge, along it, and between
+    "dictionary": ("heavy_box", 0.33, [(0.0, -0.5, 0.0), (0.0, -0.35, 1.5708), (0.0, -0.22, 0.8)]),
+    "food_box": ("heavy_box", 0.33, [(0.0, -0.5, 1.5708), (0.0, -0.35, 0.0), (0.0, -0.22, 0.8)]),
+    # the tin is wider than any wrap opens: cylinder_slide_to_edge (25-38% overhanging, y -0.58 to -0.28)
+    "cookie_tin": ("cylinder", 0.31, [(0.0, -0.52, 0.0), (0.0, -0.42, 0.0), (0.0, -0.32, 0.0)]),
     "water_jug": ("cylinder", None, [(0.55, -0.1, 0.0), (0.50, -0.2, 0.5), (0.60, -0.3, -0.3)]),
 }
 

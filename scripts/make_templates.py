@@ -282,7 +282,7 @@ def build() -> list[tuple[str, object]]:
                  hand(ff=(-0.25, 0.5, 0.4), mf=(0.0, 0.5, 0.4), rf=(-0.25, 0.5, 0.4), lf=(0.0, -0.3, 0.5, 0.4),
                       th=(0.3, 0.9, 0.0, 0.2, 0.3)),
                  [down((0.0, 0.0, v[2] / 2), v, (-R2, -R2, 0.0))],
-                 ["medium_wrap", "bimanual_side_squeeze"], ["heavy_box_slide_to_body"],
+                 ["medium_wrap", "bimanual_side_squeeze"], ["heavy_box_slide_to_edge", "heavy_box_slide_to_body"],
                  "Five spread fingertips on the metal lid: the dense 0.8 kg box needs the normal force of all "
                  "five, and the spread resists yaw while dragging.", contacts=4, force=25.0),
         preshape("vga_corner_push", "heavy_box", "vga_splitter",
@@ -301,14 +301,20 @@ def build() -> list[tuple[str, object]]:
         "lift has the shortest lever arm.")
     hb_edge = Manipulation(
         "heavy_box_slide_to_edge", "heavy_box", "slide", slide,
-        FinalRegion(rect(0.18, 0.38, -0.45, 0.15), "robot", (0.15, 0.35)),
+        # measured (benchmarks/bench_grasp.py poses, the one-handed medium wrap over the edge): no grasp of
+        # 20 held the book or the food box with 40 mm overhanging; with 55-70 mm, 11 of 40 held. The fingers
+        # under the overhang and the thumb on top hold the box's weight against the lever to its centre of
+        # mass, so the overhang is the lever arm of the grip. The wrap is out of the arm's reach beyond
+        # y = -0.6 m and, mostly, at y > -0.2 m (the hand then works close to the arm's own base).
+        FinalRegion(rect(0.18, 0.38, -0.58, -0.18), "robot", (0.30, 0.40)),
         ("bimanual_underside_lift", "medium_wrap"), SOURCE,
-        "Slide the heavy box to the near edge until 15-35% of it overhangs, so that fingers and thumb get "
-        "under it for an underside lift or a wrap over the edge.")
+        "Slide the heavy box to the near edge until 30-40% of it overhangs, so that fingers and thumb get "
+        "under it for an underside lift or a wrap over the edge, to the robot's right where the arm reaches "
+        "the edge.")
     add(("category", Category("heavy_box", "O2 heavy boxes (books, keyboards, filled boxes): too heavy for a "
                               "precision grasp; pushed with broad contacts into place for a power or two-handed "
                               "lift. " + FRAME_NOTE,
-                              tuple(p.name for p in hb_pre), (hb_body.name, hb_edge.name))))
+                              tuple(p.name for p in hb_pre), (hb_edge.name, hb_body.name))))
     out += [("preshape", p) for p in hb_pre] + [("manipulation", hb_body), ("manipulation", hb_edge)]
 
     # ------------------------------------------------------------------ cylinder
@@ -334,7 +340,7 @@ def build() -> list[tuple[str, object]]:
                  hand(ff=(-0.2, 0.7, 0.6), mf=(0.0, 0.7, 0.6), rf=(-0.2, 0.7, 0.6), lf=(0.0, -0.25, 0.7, 0.6),
                       th=(0.3, 1.1, 0.0, 0.2, 0.3)),
                  [down((0.0, 0.0, s[2] / 2), s, (-1.0, 0.0, 0.0))],
-                 ["precision_sphere", "power_sphere"], ["cylinder_slide_to_reach"],
+                 ["precision_sphere", "power_sphere", "medium_wrap"], ["cylinder_slide_to_reach", "cylinder_slide_to_edge"],
                  "Fingertips spread around the knob on the flat lid: pressing down drags the canister in any "
                  "direction with no sideways force high up.", contacts=4),
         preshape("pot_side_palm_push", "cylinder", "plant_pot",
@@ -348,7 +354,8 @@ def build() -> list[tuple[str, object]]:
                  hand(ff=(0.0, 0.9, 1.0), mf=(0.0, 0.9, 1.0), rf=(0.0, 0.9, 1.0), lf=(0.0, -0.2, 1.2, 1.2),
                       th=(0.2, 0.9, 0.0, 0.2, 0.3)),
                  [down((0.07 * R2, 0.07 * R2, pp[2] / 2), pp, (-R2, -R2, 0.0), lift=0.05)],
-                 ["power_sphere", "precision_sphere", "large_diameter_wrap"], ["cylinder_slide_to_reach"],
+                 ["power_sphere", "precision_sphere", "large_diameter_wrap", "medium_wrap"],
+                 ["cylinder_slide_to_reach", "cylinder_slide_to_edge"],
                  "Fingertips hooked over the rolled rim on the near side, thumb outside: the rim transmits a pull "
                  "towards the robot that friction alone could not.", contacts=2, force=20.0),
     ]
@@ -358,10 +365,19 @@ def build() -> list[tuple[str, object]]:
         ("large_diameter_wrap", "medium_wrap", "small_diameter_wrap", "power_sphere", "precision_sphere"), SOURCE,
         "Slide the upright cylinder into the comfortable workspace where the hand can wrap it from the side "
         "facing the robot or take it from above.")
+    cy_edge = Manipulation(
+        "cylinder_slide_to_edge", "cylinder", "slide", slide,
+        # measured on the 200 mm cookie tin (wider than any wrap opens): the medium wrap over the edge, fingers
+        # under the overhang and thumb on the lid, held 4 of 4 times with 55-70 mm overhanging at y = -0.45 and
+        # -0.35 m, none at y = -0.25 m
+        FinalRegion(rect(0.15, 0.40, -0.58, -0.28), "robot", (0.25, 0.38)),
+        ("medium_wrap",), SOURCE,
+        "Drag a low, wide cylinder (a tin too wide for the hand to wrap) to the near edge until a quarter to "
+        "a third of it overhangs, for a wrap over the edge: fingers under the overhang, thumb on the lid.")
     add(("category", Category("cylinder", "O3 cylinders (tins, jugs, pots, canisters): pushed with side contacts "
                               "below the centre of mass or dragged from the top. " + FRAME_NOTE,
-                              tuple(p.name for p in cy_pre), (cy_manip.name,))))
-    out += [("preshape", p) for p in cy_pre] + [("manipulation", cy_manip)]
+                              tuple(p.name for p in cy_pre), (cy_manip.name, cy_edge.name))))
+    out += [("preshape", p) for p in cy_pre] + [("manipulation", cy_manip), ("manipulation", cy_edge)]
 
     out += [("grasp_type", g) for g in grasp_types()]
     return out
@@ -399,7 +415,7 @@ def grasp_types() -> list[GraspType]:
         grasp("medium_wrap", "heavy_box", f"{FEIX}: Medium Wrap; {CUTKOSKY}: medium wrap", "power", open_power,
               hand(ff=(0.0, 1.1, 1.0), mf=(0.0, 1.1, 1.0), rf=(0.0, 1.1, 1.0), lf=(0.3, 0.0, 1.1, 1.0),
                    th=(0.6, 1.2, 0.0, 0.4, 0.6)),
-              (-1.0, 0.0, 0.0), ["heavy_box_slide_to_body", "heavy_box_slide_to_edge", *reach],
+              (-1.0, 0.0, 0.0), ["heavy_box_slide_to_body", "heavy_box_slide_to_edge", *reach, "cylinder_slide_to_edge"],
               "Fingers over the top and thumb on the far face of a box or around a cylinder, palm in contact; "
               "at the table edge the thumb goes under the overhang. Lifts: light_box, heavy_box, cylinder."),
         grasp("power_sphere", "cylinder", f"{FEIX}: Power Sphere; {CUTKOSKY}: power sphere", "power",

@@ -76,8 +76,9 @@ def test_modules_stay_small(path):
     assert len(path.read_text().splitlines()) <= 600
 
 
-#: modules of phases/ that every phase may use (not phases themselves)
-SHARED_PHASE_MODULES = {"context", "poses"}
+#: modules of phases/ that every phase may use (not phases themselves): the trial context, poses, a
+#: grasp type's frame on the hand, and whether a final region holds a grasp that spans the object
+SHARED_PHASE_MODULES = {"context", "poses", "grasp_frame", "region_fit"}
 
 
 def test_phases_do_not_import_each_other_or_the_cli():

@@ -47,10 +47,13 @@ def _snapshot(path: Path) -> list[tuple]:
 
 # ------------------------------------------------------------------ shipped templates
 
+#: entries in templates/ (scripts/make_templates.py writes them)
+N_SHIPPED = 50
+
 
 def test_every_shipped_file_validates_and_is_canonical(shipped):
     files = sorted(TEMPLATES.rglob("*.yaml"))
-    assert len(files) == len(shipped) == 49
+    assert len(files) == len(shipped) == N_SHIPPED
     for entry in shipped:
         path = Path(entry.source)
         assert path.read_text(encoding="utf-8") == entry.yaml_text, path
@@ -158,17 +161,17 @@ def test_category_must_live_in_its_folder(tmp_path):
 def test_round_trips(store, tmp_path):
     out = tmp_path / "export"
     files = store.export(out)
-    assert len(files) == 49
+    assert len(files) == N_SHIPPED
     for f in files:  # import then export: the same YAML files byte for byte
         assert f.read_bytes() == (TEMPLATES / f.relative_to(out)).read_bytes()
     with TemplateStore.open(tmp_path / "again.sqlite", seed=False) as other:
         assert other.content_hashes() == {}
         report = other.import_paths([out])
-        assert len(report.added) == 49
+        assert len(report.added) == N_SHIPPED
         assert other.content_hashes() == store.content_hashes()  # export then import: same content
         assert other.examples_hash() == store.examples_hash()
     again = store.import_paths([out])
-    assert len(again.unchanged) == 49 and not again.added and not again.updated
+    assert len(again.unchanged) == N_SHIPPED and not again.added and not again.updated
 
 
 def test_upsert_changes_hash_and_examples_hash(store, tmp_path):
@@ -215,7 +218,7 @@ def test_default_path_is_seeded_once(tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "data"))
     with TemplateStore.open() as s:
         assert s.path == tmp_path / "data" / "pregrasp" / "templates.sqlite"
-        assert len(s.content_hashes()) == 49
+        assert len(s.content_hashes()) == N_SHIPPED
     monkeypatch.setenv("PREGRASP_DB", str(tmp_path / "env.sqlite"))
     with TemplateStore.open() as s:
         assert s.path == tmp_path / "env.sqlite" and len(s.entries(kind="category")) == 4
@@ -256,7 +259,7 @@ def test_two_processes_importing_at_once_lose_nothing(store, tmp_path):
         assert p.returncode == 0, err
     names = {e.name for e in store.example_objects("light_box")}
     assert {f"ex_{t}{i:02d}" for t in "ab" for i in range(n)} <= names
-    assert len(store.content_hashes()) == 49 + 2 * n
+    assert len(store.content_hashes()) == N_SHIPPED + 2 * n
 
 
 def test_a_seeded_database_follows_changed_shipped_templates_but_keeps_user_edits(tmp_path, monkeypatch):
@@ -267,7 +270,7 @@ def test_a_seeded_database_follows_changed_shipped_templates_but_keeps_user_edit
     monkeypatch.setattr(constants, "BUNDLED_TEMPLATES", shipped)
     db = tmp_path / "user.sqlite"
     with TemplateStore.open(db, seed=True) as s:
-        assert len(s.content_hashes()) == 49
+        assert len(s.content_hashes()) == N_SHIPPED
     # the user edits one shipped entry (imported from their own folder)
     mine = tmp_path / "mine" / "edge_pinch.yaml"
     mine.parent.mkdir()
@@ -281,7 +284,7 @@ def test_a_seeded_database_follows_changed_shipped_templates_but_keeps_user_edit
     with TemplateStore.open(db, seed=True) as s:
         assert s.get("grasp_type", "lateral_pinch").description.startswith("NEW ")
         assert s.get("grasp_type", "edge_pinch").description.startswith("MINE ")
-        assert len(s.content_hashes()) == 49
+        assert len(s.content_hashes()) == N_SHIPPED
     # a database seeded before the shipped records existed: entries imported from the shipped folder follow
     with sqlite3.connect(db) as conn:
         conn.execute("DELETE FROM meta WHERE key LIKE 'shipped%'")

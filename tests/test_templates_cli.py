@@ -75,7 +75,7 @@ def test_export_then_import_via_cli(env, tmp_path):
     assert len(files) == 13 and all(f.startswith(str(out_dir / "heavy_box")) for f in files)
     code, out, err = run("templates", "--db", str(tmp_path / "other.sqlite"), "import", str(TEMPLATES))
     assert code == 0, err
-    assert len(json.loads(out)["added"]) == 49
+    assert len(json.loads(out)["added"]) == len(list(TEMPLATES.rglob("*.yaml")))
     code, out, err = run("templates", "--db", str(tmp_path / "other.sqlite"), "import", str(out_dir))
     assert code == 0 and len(json.loads(out)["unchanged"]) == 13
 

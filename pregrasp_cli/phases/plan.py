@@ -49,6 +49,7 @@ from pregrasp_cli.phases.adapt import AdaptConfig, adapt_plan
 from pregrasp_cli.phases.classify import classify, classify_plan
 from pregrasp_cli.phases.context import envelope_sections, make_trial, open_world, trial_from_plan
 from pregrasp_cli.phases.grasp import DIRECT_TIME_CAP, direct_plan, finish_grasp_plan, grasp_phase, grasp_plan
+from pregrasp_cli.phases.region_fit import fit_memo
 from pregrasp_cli.phases.plan_batch import default_workers, run_batch
 from pregrasp_cli.phases.plan_tables import experiment_table, summarise, table_csv
 from pregrasp_cli.phases.poses import select_pose
@@ -220,8 +221,9 @@ def _slide_attempt(adapted: dict, k: int, manip, seed: int, world, physics, tria
     return finish_slide_plan(out, section, time.perf_counter() - t0)
 
 
-def _combos(adapted: dict, store, category: str, config: PlanConfig, rng_seed: int) -> list[tuple[int, Any]]:
-    """(usable candidate index, manipulation) in fallback order: preshapes outer, manipulations inner."""
+def _combos(adapted: dict, store, category: str, config: PlanConfig, rng_seed: int, fits=None) -> list[tuple[int, Any]]:
+    """(usable candidate index, manipulation) in fallback order: preshapes outer, manipulations inner; with
+    ``fits(manipulation, preshape)``, the pairs it accepts first."""
     usable = _usable(adapted["adapt"])
     best: dict[str, int] = {}  # preshape -> its first candidate whose fingers touch the object (else its first)
     for k, c in enumerate(usable):
@@ -238,9 +240,10 @@ def _combos(adapted: dict, store, category: str, config: PlanConfig, rng_seed: i
     for k in order:
         allowed = set(store.get("preshape", usable[k]["preshape"]).manipulations)
         mt = [m for m in manips if m.name in allowed] or [first]
-        mt.sort(key=lambda m: m.name != first.name)  # the pipeline's manipulation first
+        mt.sort(key=lambda m: m.name != first.name)  # the category's first manipulation first
         out += [(k, m) for m in mt[: config.max_manipulations]]
-    return out
+    # pairs whose F holds a grasp that spans the object before the others, each part in the order above
+    return sorted(out, key=lambda km: not fits(km[1], usable[km[0]]["preshape"])) if fits else out
 
 
 def plan_trial(trial, classifier, store, config: PlanConfig | None = None, *, force_category: str | None = None,
@@ -280,7 +283,9 @@ def _attempts(adapted, trial, store, category, config, world, physics, t_start, 
     queue: list[tuple[str, int, Any, int]] = []
     if config.preshape_order == "rank":
         queue.append(("initial", -1, None, 0))
-    for k, m in _combos(adapted, store, category, config, trial_seed(trial.seed, name, idx, "preshape-order")):
+    fit = fit_memo(world, store, trial.obj.mesh, trial.pose_initial)
+    for k, m in _combos(adapted, store, category, config, trial_seed(trial.seed, name, idx, "preshape-order"),
+                        lambda m, p: fit(m, p)[0]):
         for t in range(config.max_targets):
             queue.append(("", k, m, t))
     previous = None
@@ -302,7 +307,7 @@ def _attempts(adapted, trial, store, category, config, world, physics, t_start, 
         t0 = time.perf_counter()
         if kind == "initial" and k < 0:
             s_plan = slide_plan(adapted, world, physics, store, source=source)
-            k, manip = s_plan["slide"]["candidate"], choose_manipulation(store, category)
+            k, manip = s_plan["slide"]["candidate"], store.get("manipulation", s_plan["slide"]["manipulation"])
             done.update((j, manip.name, 0) for j in range(k + 1))
             seed = trial.seed
         else:

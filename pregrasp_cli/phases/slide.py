@@ -31,6 +31,7 @@ from pregrasp_cli.geometry import make_transform, pose_to_matrix, transform_poin
 from pregrasp_cli.model import JointState, Pose
 from pregrasp_cli.phases import slide_physics as sp
 from pregrasp_cli.phases import slide_region as sr
+from pregrasp_cli.phases.region_fit import fit_memo
 
 YAW_RANGE = 0.25  # rad of hand-yaw variation per target
 YAW_RANGE_EDGE = 1.6  # rad for regions with an overhang bound: the hand turns towards the near edge to reach it
@@ -58,8 +59,10 @@ def finger_links(world) -> list[str]:
     return list(dict.fromkeys(out))
 
 
-def choose_manipulation(store, category: str, preshape: str | None = None):
-    """The category's first slide manipulation (by name) in M_t = O.M ∩ S.M of ``preshape`` if given."""
+def choose_manipulation(store, category: str, preshape: str | None = None, fit=None):
+    """The category's first slide manipulation (in its declared order) in M_t = O.M ∩ S.M of
+    ``preshape`` if given; with ``fit`` (manipulation -> bool, :mod:`.region_fit`), the first one it accepts,
+    else the first."""
     manips = [m for m in store.manipulations(category) if m.action == "slide"]
     if preshape is not None:
         try:
@@ -69,6 +72,8 @@ def choose_manipulation(store, category: str, preshape: str | None = None):
         manips = [m for m in manips if m.name in allowed] or manips
     if not manips:
         raise InputError(f"no slide manipulation for category {category!r}", field="adapt.category")
+    if fit is not None:
+        manips = sorted(manips, key=lambda m: not fit(m))
     return manips[0]
 
 
@@ -440,22 +445,27 @@ def slide_plan(plan: dict[str, Any], world, physics_world, store, *, source: str
     seen: set = set()
     distinct = []  # (index in adapt.candidates, manipulation, joints)
     manips: dict[str | None, Any] = {}  # preshape -> its manipulation (one database lookup each)
+    fit = fit_memo(world, store, trial.obj.mesh, trial.pose_initial)  # does a grasp type of F span the object?
     for k, cand in enumerate(cands):
         key = (cand.get("preshape"), tuple(np.round(cand["joints"]["positions"], 3)))
         if key in seen:
             continue
         seen.add(key)
         if cand.get("preshape") not in manips:
-            manips[cand.get("preshape")] = choose_manipulation(store, category, cand.get("preshape"))
+            manips[cand.get("preshape")] = choose_manipulation(
+                store, category, cand.get("preshape"), fit=lambda m, p=cand.get("preshape"): fit(m, p)[0])
         distinct.append((k, manips[cand.get("preshape")],
                          JointState.from_dict(cand["joints"], file=source, where=f"adapt.candidates[{k}].joints")))
     order = rank_candidates(world, [d[1] for d in distinct], trial.obj.mesh, trial.obj.mass, trial.pose_initial,
                             [d[2] for d in distinct], friction=trial.obj.spec.friction)
+    # a configuration whose F holds a grasp that spans the object comes before those whose F holds none
+    order.sort(key=lambda i: not fit(distinct[i][1], cands[distinct[i][0]].get("preshape"))[0])
     best = None
     for k, manip, joints in [distinct[i] for i in order[:MAX_CANDIDATES]]:
         section = slide(world, physics_world, manip, trial.obj.mesh, trial.obj.mass, trial.pose_initial, joints,
                         seed=trial.seed, friction=trial.obj.spec.friction)
         section["candidate"] = k
+        section["region_fit"] = fit(manip, cands[k].get("preshape"))[1]
         if best is None or section["success"] or (section["qm"] > best["qm"] and not best["success"]):
             best = section
         if section["success"]:

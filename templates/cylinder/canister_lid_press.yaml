@@ -18,8 +18,8 @@ constraints:
   min_finger_contacts: 4
   collision_free_arm: true
   max_contact_force: 10.0
-grasp_types: [precision_sphere, power_sphere]
-manipulations: [cylinder_slide_to_reach]
+grasp_types: [precision_sphere, power_sphere, medium_wrap]
+manipulations: [cylinder_slide_to_reach, cylinder_slide_to_edge]
 example_object: sugar_canister
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
 description: 'Fingertips spread around the knob on the flat lid: pressing down drags the canister in any

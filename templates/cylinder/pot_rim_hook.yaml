@@ -18,8 +18,8 @@ constraints:
   min_finger_contacts: 2
   collision_free_arm: true
   max_contact_force: 20.0
-grasp_types: [power_sphere, precision_sphere, large_diameter_wrap]
-manipulations: [cylinder_slide_to_reach]
+grasp_types: [power_sphere, precision_sphere, large_diameter_wrap, medium_wrap]
+manipulations: [cylinder_slide_to_reach, cylinder_slide_to_edge]
 example_object: plant_pot
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
 description: 'Fingertips hooked over the rolled rim on the near side, thumb outside: the rim transmits

@@ -7,4 +7,4 @@ description: 'O2 heavy boxes (books, keyboards, filled boxes): too heavy for a p
   phase clips them to the actual table.'
 preshapes: [keyboard_flat_hand_press, keyboard_end_push, keyboard_side_palm_push, vga_top_spread_press,
   vga_corner_push]
-manipulations: [heavy_box_slide_to_body, heavy_box_slide_to_edge]
+manipulations: [heavy_box_slide_to_edge, heavy_box_slide_to_body]

@@ -19,7 +19,8 @@ joints_closed:
     1.0, 0.6, 1.2, 0.0, 0.4, 0.6]
 approach: [-1.0, 0.0, 0.0]
 bimanual: false
-final_regions: [heavy_box_slide_to_body, heavy_box_slide_to_edge, light_box_slide_to_reach, cylinder_slide_to_reach]
+final_regions: [heavy_box_slide_to_body, heavy_box_slide_to_edge, light_box_slide_to_reach, cylinder_slide_to_reach,
+  cylinder_slide_to_edge]
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
 description: 'Fingers over the top and thumb on the far face of a box or around a cylinder, palm in contact;
   at the table edge the thumb goes under the overhang. Lifts: light_box, heavy_box, cylinder.'

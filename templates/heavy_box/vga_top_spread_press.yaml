@@ -19,7 +19,7 @@ constraints:
   collision_free_arm: true
   max_contact_force: 25.0
 grasp_types: [medium_wrap, bimanual_side_squeeze]
-manipulations: [heavy_box_slide_to_body]
+manipulations: [heavy_box_slide_to_edge, heavy_box_slide_to_body]
 example_object: vga_splitter
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
 description: 'Five spread fingertips on the metal lid: the dense 0.8 kg box needs the normal force of
