@@ -75,17 +75,14 @@ def test_the_measure_is_the_open_aperture_less_two_pads_and_two_hands_never_fit(
         world.close()
 
 
-def test_plan_fallbacks_try_fitting_regions_first(store):
+def test_plan_fallbacks_go_only_to_fitting_regions_when_there_are_any(store):
     q = {"names": ["rh_FFJ3"], "positions": [0.0]}
     usable = [{"preshape": p, "reachable": True, "joints": q}
               for p in ("vga_top_spread_press", "keyboard_end_push", "keyboard_flat_hand_press")]
     adapted = {"adapt": {"candidates": usable}}
-    fits = {"heavy_box_slide_to_edge": True, "heavy_box_slide_to_body": False}
     plain = _combos(adapted, store, "heavy_box", PlanConfig(max_preshapes=3), 0)
-    ordered = _combos(adapted, store, "heavy_box", PlanConfig(max_preshapes=3), 0, lambda m, p: fits[m.name])
-    assert sorted((k, m.name) for k, m in plain) == sorted((k, m.name) for k, m in ordered)
-    assert [(k, m.name) for k, m in plain] != [(k, m.name) for k, m in ordered]
-    names = [m.name for _, m in ordered]
-    first_body = names.index("heavy_box_slide_to_body")
-    assert all(n == "heavy_box_slide_to_edge" for n in names[:first_body])
-    assert all(n == "heavy_box_slide_to_body" for n in names[first_body:])
+    assert {m.name for _, m in plain} == {"heavy_box_slide_to_edge", "heavy_box_slide_to_body"}
+    edge_only = _combos(adapted, store, "heavy_box", PlanConfig(max_preshapes=3), 0,
+                        lambda m, p: m.name == "heavy_box_slide_to_edge")
+    assert edge_only == [km for km in plain if km[1].name == "heavy_box_slide_to_edge"] and edge_only
+    assert _combos(adapted, store, "heavy_box", PlanConfig(max_preshapes=3), 0, lambda m, p: False) == plain

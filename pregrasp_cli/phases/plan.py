@@ -223,7 +223,7 @@ def _slide_attempt(adapted: dict, k: int, manip, seed: int, world, physics, tria
 
 def _combos(adapted: dict, store, category: str, config: PlanConfig, rng_seed: int, fits=None) -> list[tuple[int, Any]]:
     """(usable candidate index, manipulation) in fallback order: preshapes outer, manipulations inner; with
-    ``fits(manipulation, preshape)``, the pairs it accepts first."""
+    ``fits(manipulation, preshape)``, only the pairs it accepts if there are any."""
     usable = _usable(adapted["adapt"])
     best: dict[str, int] = {}  # preshape -> its first candidate whose fingers touch the object (else its first)
     for k, c in enumerate(usable):
@@ -242,8 +242,8 @@ def _combos(adapted: dict, store, category: str, config: PlanConfig, rng_seed: i
         mt = [m for m in manips if m.name in allowed] or [first]
         mt.sort(key=lambda m: m.name != first.name)  # the category's first manipulation first
         out += [(k, m) for m in mt[: config.max_manipulations]]
-    # pairs whose F holds a grasp that spans the object before the others, each part in the order above
-    return sorted(out, key=lambda km: not fits(km[1], usable[km[0]]["preshape"])) if fits else out
+    # where some pair's F holds a grasp that spans the object, only those pairs (region_fit)
+    return ([km for km in out if fits(km[1], usable[km[0]]["preshape"])] or out) if fits else out
 
 
 def plan_trial(trial, classifier, store, config: PlanConfig | None = None, *, force_category: str | None = None,

@@ -456,10 +456,12 @@ def slide_plan(plan: dict[str, Any], world, physics_world, store, *, source: str
                 store, category, cand.get("preshape"), fit=lambda m, p=cand.get("preshape"): fit(m, p)[0])
         distinct.append((k, manips[cand.get("preshape")],
                          JointState.from_dict(cand["joints"], file=source, where=f"adapt.candidates[{k}].joints")))
+    # where some configuration's F holds a grasp that spans the object, those whose F holds none are not
+    # slid at all: nothing could grasp the object there (a 200 mm tin in a region of 182 mm wraps)
+    spans = [d for d in distinct if fit(d[1], cands[d[0]].get("preshape"))[0]]
+    distinct = spans or distinct
     order = rank_candidates(world, [d[1] for d in distinct], trial.obj.mesh, trial.obj.mass, trial.pose_initial,
                             [d[2] for d in distinct], friction=trial.obj.spec.friction)
-    # a configuration whose F holds a grasp that spans the object comes before those whose F holds none
-    order.sort(key=lambda i: not fit(distinct[i][1], cands[distinct[i][0]].get("preshape"))[0])
     best = None
     for k, manip, joints in [distinct[i] for i in order[:MAX_CANDIDATES]]:
         section = slide(world, physics_world, manip, trial.obj.mesh, trial.obj.mass, trial.pose_initial, joints,
