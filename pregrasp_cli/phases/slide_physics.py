@@ -271,9 +271,9 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
          extend=None, max_extensions: int = 2, gap: float = 0.0, backoff: float = 0.0) -> dict:
     """Simulate the hand pushing the object along ``palm_poses`` (commanded at ``times``).
 
-    ``world`` is reset first (fresh physics state; a World an earlier push left without its robot
-    is only emptied of objects, not rebuilt). ``press_dir`` (3,) is the unit direction of
-    the press (into the object); ``gap`` (m) is the fingers' distance to the object at the start
+    ``world`` is reset first, without its robot (a fresh physics state: the push depends on its
+    arguments alone, and a replay on a new World repeats it exactly). ``press_dir`` (3,) is the unit
+    direction of the press (into the object); ``gap`` (m) is the fingers' distance to the object at the start
     pose, added to the press depth so that they close it; ``backoff`` (m) is how deep the fingers
     penetrate the object there: the hand starts that far back along ``press_dir`` (a hand placed
     inside the object kicks it away as the contact resolves). The press then builds up over
@@ -286,16 +286,13 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
     included), ``contact_fraction_ticks``, ``normal_force`` (mean N while touching), ``press``
     (N), ``extensions``, ``T_final``.
     """
-    from pregrasp_cli.sim.free_hand import FreeHand, drop_robot, stiff_contacts
+    from pregrasp_cli.sim.free_hand import FreeHand, stiff_contacts
 
-    if world.robot == -1:  # only a push drops the robot: the physics-only World of an earlier push
-        # (its contact settings still set): empty it instead of rebuilding the robot (~40 ms)
-        for b in list(world.objects):
-            world.remove_body(b)
-    else:
-        world.reset_simulation()
-        drop_robot(world)
-        stiff_contacts(world, ERP)
+    # every push on a reset client (2.7 ms without the robot): a World merely emptied of an earlier push's
+    # bodies keeps its broadphase pair cache, whose order (deterministicOverlappingPairs is off) depends on
+    # the earlier pushes: the ruler's replays of such pushes were 8-100 mm off, on a reset client 0
+    world.reset_simulation(robot=False)
+    stiff_contacts(world, ERP)
     body = world.add_object(mesh, mass, T_world_object, friction=friction, visual=False)
     rest_on_table(world, body, T_world_object)
     fr = world.scene.friction

@@ -43,12 +43,6 @@ def ghost_robot(world) -> None:
         world._p.setCollisionFilterGroupMask(world.robot, link, 0, 0)
 
 
-def drop_robot(world) -> None:
-    """Remove the World's robot body (a physics-only World then holds table, objects and free hands)."""
-    world._p.removeBody(world.robot)
-    world.robot = -1
-
-
 def stiff_contacts(world, erp: float) -> None:
     """Set the error reduction of contacts and constraints of ``world``'s client (until the next reset)."""
     world._p.setPhysicsEngineParameter(contactERP=float(erp), erp=float(erp))
@@ -166,4 +160,4 @@ class FreeHand:
         return out
 
 
-__all__ = ["FINGER_FORCE", "FreeHand", "drop_robot", "ghost_robot", "hand_urdf_path", "stiff_contacts"]
+__all__ = ["FINGER_FORCE", "FreeHand", "ghost_robot", "hand_urdf_path", "stiff_contacts"]

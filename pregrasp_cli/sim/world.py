@@ -141,12 +141,17 @@ class World(DynamicsMixin, CollisionMixin):
             self._p._client = -1
             self.client_id = -1
 
-    def reset_simulation(self) -> None:
-        """Empty the client and rebuild table and robot; added objects and constraints are gone."""
-        self._p.resetSimulation()
-        self._build()
+    def reset_simulation(self, *, robot: bool = True) -> None:
+        """Empty the client and rebuild table and robot; added objects and constraints are gone.
 
-    def _build(self) -> None:
+        ``robot=False`` leaves the robot out (``robot`` is then -1): a physics-only World, whose
+        state after the reset depends on nothing done in it before (a push replayed on a new World
+        repeats the slide's push bit for bit).
+        """
+        self._p.resetSimulation()
+        self._build(robot=robot)
+
+    def _build(self, robot: bool = True) -> None:
         p, scene = self._p, self.scene
         p.setTimeStep(TIME_STEP)
         p.setPhysicsEngineParameter(numSolverIterations=SOLVER_ITERATIONS)
@@ -174,6 +179,9 @@ class World(DynamicsMixin, CollisionMixin):
                 col = p.createCollisionShape(pybullet.GEOM_BOX, halfExtents=ph)
                 vis = p.createVisualShape(pybullet.GEOM_BOX, halfExtents=ph, rgbaColor=[0.3, 0.3, 0.3, 1])
                 self.pedestal = p.createMultiBody(0, col, vis, [base.position[0], base.position[1], ph[2]])
+            if not robot:
+                self.robot = -1
+                return
             flags = (pybullet.URDF_USE_SELF_COLLISION | pybullet.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
                      | pybullet.URDF_USE_INERTIA_FROM_FILE)  # links without shapes keep their inertia
             try:
