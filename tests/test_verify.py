@@ -53,8 +53,9 @@ def envelope(trial, phase: str) -> dict:
     return plan
 
 
-def real_slide_plan(trial, pose, category: str) -> dict:
-    """A slide plan from a real phases.slide.slide (verified arm path + dynamic push) into a fixed F."""
+def real_slide_plan(trial, pose, category: str, warm_seeds=()) -> dict:
+    """A slide plan from a real phases.slide.slide (verified arm path + dynamic push) into a fixed F
+    (after slides with ``warm_seeds`` on the same Worlds, as slide_plan's later candidates run)."""
     from pregrasp_cli.phases import slide as S
 
     T0 = make_transform(pose.position)
@@ -65,6 +66,8 @@ def real_slide_plan(trial, pose, category: str) -> dict:
         body = w.add_object(trial.obj.mesh, trial.obj.mass, T0)
         joints = S.press_configuration(w, body, T0, trial.obj.mesh)
         assert joints is not None
+        for seed in warm_seeds:
+            S.slide(w, pw, manip, trial.obj.mesh, trial.obj.mass, pose, joints, seed=seed)
         section = S.slide(w, pw, manip, trial.obj.mesh, trial.obj.mass, pose, joints, seed=0)
     plan = envelope(trial, "slide")
     plan["result"] = {"success": section.pop("success"), "reason": section.pop("reason")}
@@ -136,6 +139,30 @@ def test_real_slide_plan_replays_and_lies_in_f(slide_plan):
     rep = check(r, "slide.replay")["value"]
     assert rep["final_position_error"] < 1e-3 and rep["waypoints"] == len(slide_plan["slide"]["waypoints"]) >= 2
     assert st["trajectory.limits"] == st["grasp.lift"] == "skipped"  # no such sections: skipped, not pass
+
+
+def plate_trial(folder, x: float = 0.6, y: float = -0.35):
+    """A 2 mm plate (0.1 kg) lying on the table at (x, y): pressed from above, its push is sensitive."""
+    dims = (0.12, 0.08, 0.002)
+    trimesh.creation.box(dims).export(folder / "plate.obj")
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    pose = matrix_to_pose(make_transform([x, y, scene.table.height + dims[2] / 2]))
+    return make_trial(assets.load_object(folder / "plate.obj", mass=0.1), scene, scene_path=constants.DEFAULT_SCENE,
+                      pose=pose), pose
+
+
+def test_a_slide_after_other_pushes_replays_exactly(tmp_path):
+    """The replay is the slide's push bit for bit, also when the slide's physics World pushed before
+    (slide_plan runs every target and candidate on one World). The slide commands the palm poses as
+    the plan records them: the quaternion round trip alone moved this plate 5 um / 0.002 deg (a CD
+    3 mm / 3.3 deg); each push starts on a reset client (an emptied World kept its overlapping pairs'
+    order: bundled ruler replays 8-100 mm off)."""
+    trial, pose = plate_trial(tmp_path, 0.65, -0.2)
+    plan = real_slide_plan(trial, pose, "flat", warm_seeds=(1,))
+    assert len(plan["slide"]["waypoints"]) >= 2, plan["result"]
+    rep = check(verify_plan(copy.deepcopy(plan), "warm.json"), "slide.replay")["value"]
+    assert rep["final_position_error"] < 1e-9 and rep["path_position_error"] < 1e-9, rep
+    assert rep["final_angle_error_deg"] < 1e-6 and rep["path_angle_error_deg"] < 1e-6, rep
 
 
 def test_teleported_object_pose_is_caught(slide_plan):
@@ -264,12 +291,11 @@ def test_cli_exit_codes_and_folder(grasp_plan, tmp_path, tmp_env, capsys):
     assert verify_path(tmp_path / "good.json")["passed"]
 
 
-@pytest.mark.slow
-def test_cli_pipeline_slide_plan_of_the_food_box(tmp_env, tmp_path, capsys):
-    """classify -> adapt -> slide on the bundled food box, then verify the written slide plan."""
+def cli_slide_and_verify(tmp_path, capsys, name: str, pose_index: int) -> tuple[dict, dict]:
+    """classify -> adapt -> slide on a bundled object, then verify; (verify report, slide plan)."""
     paths = {k: tmp_path / f"{k}.json" for k in ("classify", "adapt", "slide")}
-    for argv in (["classify", str(constants.BUNDLED_OBJECTS / "food_box.obj"), "-o", str(paths["classify"])],
-                 ["adapt", str(paths["classify"]), "--pose-index", "0", "-o", str(paths["adapt"])],
+    for argv in (["classify", str(constants.BUNDLED_OBJECTS / f"{name}.obj"), "-o", str(paths["classify"])],
+                 ["adapt", str(paths["classify"]), "--pose-index", str(pose_index), "-o", str(paths["adapt"])],
                  ["slide", str(paths["adapt"]), "-o", str(paths["slide"])]):
         with pytest.raises(SystemExit) as exc:
             main(argv)
@@ -277,21 +303,33 @@ def test_cli_pipeline_slide_plan_of_the_food_box(tmp_env, tmp_path, capsys):
     capsys.readouterr()
     with pytest.raises(SystemExit):
         main(["verify", str(paths["slide"])])
-    r = json.loads(capsys.readouterr().out)
+    return json.loads(capsys.readouterr().out), json.loads(paths["slide"].read_text())
+
+
+@pytest.mark.slow
+def test_cli_pipeline_slide_plan_of_the_food_box(tmp_env, tmp_path, capsys):
+    """classify -> adapt -> slide on the bundled food box, then verify the written slide plan."""
+    r, plan = cli_slide_and_verify(tmp_path, capsys, "food_box", 0)
     assert status(r)["envelope"] == "pass"
-    if json.loads(paths["slide"].read_text())["slide"]["waypoints"]:
+    if plan["slide"]["waypoints"]:
         assert status(r)["slide.replay"] == "pass", check(r, "slide.replay")
+
+
+@pytest.mark.slow
+def test_cli_slide_of_the_ruler_replays_exactly(tmp_env, tmp_path, capsys):
+    """The bundled ruler at pose 1: slide_plan pushes for several candidates and targets on one physics
+    World; the performed push replayed 101 mm / 57 deg off when pushes reused an emptied World (~20 s)."""
+    r, plan = cli_slide_and_verify(tmp_path, capsys, "ruler", 1)
+    assert len(plan["slide"]["waypoints"]) >= 2 and sum(t.get("simulated", False) for t in plan["slide"]["trials"]) > 1
+    rep = check(r, "slide.replay")["value"]
+    assert rep["final_position_error"] < 1e-9 and rep["path_position_error"] < 1e-9, rep
+    assert rep["final_angle_error_deg"] < 1e-6 and rep["path_angle_error_deg"] < 1e-6, rep
 
 
 def test_thin_plate_slide_with_finger_gap_replays(tmp_path):
     """A 2 mm plate pressed from above: the press depth (1 mm) is of the order of the fingers' start gap,
     so the replay must add the recorded ``press_gap`` like the slide did (a failed slide replays too)."""
-    dims = (0.12, 0.08, 0.002)
-    trimesh.creation.box(dims).export(tmp_path / "plate.obj")
-    scene = assets.load_scene(constants.DEFAULT_SCENE)
-    pose = matrix_to_pose(make_transform([0.6, -0.35, scene.table.height + dims[2] / 2]))
-    trial = make_trial(assets.load_object(tmp_path / "plate.obj", mass=0.1), scene,
-                       scene_path=constants.DEFAULT_SCENE, pose=pose)
+    trial, pose = plate_trial(tmp_path)
     plan = real_slide_plan(trial, pose, "flat")
     assert plan["slide"]["press_gap"] > 0 and len(plan["slide"]["waypoints"]) >= 2
     rep = check(verify_plan(copy.deepcopy(plan), "plate.json"), "slide.replay")

@@ -142,6 +142,7 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
     start = sr.pose_checks(region, T0, mesh)
     section: dict[str, Any] = {"final_region": region, "manipulation": manip.name, "trials": [],
                                "object_pose_initial": pose_initial.to_dict()}
+    T0_recorded = pose_to_matrix(Pose.from_dict(section["object_pose_initial"]))  # as verify reads it
     if start["in_region"] and start["upright"]:
         section.update(waypoints=[], object_pose_final=pose_initial.to_dict(), in_final_region=True,
                        contact_fraction=1.0, max_joint_step=0.0, qm=start["qm"], already_in_region=True,
@@ -230,8 +231,10 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
             continue
         times = sp.schedule(path.palm)
         extend = _corrector(world, body, mesh, path, links, hand, reg, target, manip.constraints, seed + 97 * i)
-        sim = sp.push(physics_world, mesh, mass, T0, path.palm, times, hand, press_dir, friction=friction,
-                      extend=extend, max_extensions=MAX_CORRECTIONS, gap=gap, backoff=backoff)
+        # commanded as recorded (the palm poses through their pose dicts), so that verify replays this very push
+        sim = sp.push(physics_world, mesh, mass, T0_recorded, [sp.as_recorded(T) for T in path.palm], times, hand,
+                      press_dir, friction=friction, extend=extend, max_extensions=MAX_CORRECTIONS, gap=gap,
+                      backoff=backoff)
         world.set_object_pose(body, T0)
         times = sim["times"]
         check = sr.pose_checks(reg, sim["T_final"], mesh)
@@ -314,7 +317,7 @@ def _corrector(world, body: int, mesh, path, links, hand: dict, region: dict, ta
         path.arm += sub.arm[1:]
         path.objects += sub.objects[1:]
         path.max_joint_step = max(path.max_joint_step, sub.max_joint_step)
-        return new, times
+        return [sp.as_recorded(T) for T in new], times  # commanded as recorded (see _slide)
 
     return extend
 

@@ -37,8 +37,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pregrasp_cli import constants
-from pregrasp_cli.geometry import invert, matrix_to_pose, rotation_angle
-from pregrasp_cli.model import JointState, ManipulationConstraints
+from pregrasp_cli.geometry import invert, matrix_to_pose, pose_to_matrix, rotation_angle
+from pregrasp_cli.model import JointState, ManipulationConstraints, Pose
 
 DT = 1.0 / 240.0  # s, the physics step (Part C item 7)
 SPEED = 0.3  # m/s of the hand along the path
@@ -411,6 +411,16 @@ def rest_on_table(world, body: int, T_world_object: np.ndarray) -> None:
 
 def pose_dict(T: np.ndarray) -> dict:
     return matrix_to_pose(T).to_dict()
+
+
+def as_recorded(T: np.ndarray) -> np.ndarray:
+    """(4, 4) ``T`` as a plan records it and ``verify`` reads it back: ``pose_dict(T)`` to a matrix again.
+
+    The slide commands its push with these, so that the replay of the recorded poses is the same
+    push: the quaternion round trip moves the last bits of a pose, and a push amplifies that to
+    millimetres (a CD: 3.2 mm / 3.4 deg at its final pose).
+    """
+    return pose_to_matrix(Pose.from_dict(pose_dict(T)))
 
 
 def hand_relative(T_world_palm: np.ndarray, T_world_object: np.ndarray) -> np.ndarray:
