@@ -45,6 +45,10 @@ def test_overhang_band_and_checks(scene):
     assert xs.min() == pytest.approx(0.25 + 0.1 * 0.05) and xs.max() == pytest.approx(0.25 + 0.1 * 0.2)
     inside = sr.pose_checks(reg, make_transform([0.26, -0.3, 0.721]), box)
     assert inside["in_region"] and inside["qm"] == 0.0 and 0.3 <= inside["overhang"] <= 0.45
+    assert inside["inland"] == pytest.approx(0.005)  # 5 mm from the band's x_min (and 45% overhang) bound
+    at = make_transform([0.26, -0.3, 0.721])
+    assert sr.pose_checks(reg, at, box, margin=0.004)["in_region"]
+    assert not sr.pose_checks(reg, at, box, margin=0.006)["in_region"]  # within the margin of the boundary
     out = sr.pose_checks(reg, T, box)
     assert not out["in_region"] and out["qm"] < 0 and out["d_region"] == pytest.approx(0.3 - 0.27)
 

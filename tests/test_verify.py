@@ -165,6 +165,23 @@ def test_a_slide_after_other_pushes_replays_exactly(tmp_path):
     assert rep["final_angle_error_deg"] < 1e-6 and rep["path_angle_error_deg"] < 1e-6, rep
 
 
+def test_a_recorded_pose_closer_to_the_boundary_than_its_margin_is_caught(slide_plan, env):
+    from pregrasp_cli.geometry import pose_to_matrix, transform_points
+    from pregrasp_cli.model import Pose
+
+    plan = copy.deepcopy(slide_plan)
+    s = plan["slide"]
+    assert s["in_region_margin"] > 0
+    T = pose_to_matrix(Pose.from_dict(s["object_pose_final"]))
+    x = transform_points(T, env["trial"].obj.mesh.centroid[None])[0, 0]
+    poly = np.array(s["final_region"])
+    s["final_region"] = np.column_stack([np.clip(poly[:, 0], x - 0.5 * s["in_region_margin"], None),
+                                         poly[:, 1]]).tolist()  # F's near side now half the margin from it
+    c = check(verify_plan(plan, "near.json"), "slide.in_region")
+    assert c["status"] == "fail" and "in_region_margin" in c["detail"], c
+    assert 0 < c["value"]["recorded_distance_to_boundary"] < s["in_region_margin"]
+
+
 def test_teleported_object_pose_is_caught(slide_plan):
     bad = copy.deepcopy(slide_plan)
     bad["slide"]["object_pose_final"]["position"][0] += 0.05  # the recorded final pose teleported 5 cm

@@ -37,7 +37,7 @@ YAW_RANGE_EDGE = 1.6  # rad for regions with an overhang bound: the hand turns t
 # (F then depends on the extent across the edge at the target yaw, so each target gets its own band)
 MAX_SIMULATIONS = 6
 MAX_CORRECTIONS = 4  # closed-loop corrections per push when the object misses F
-CORRECT_MARGIN = 0.001  # m inside F that needs no correction
+CORRECT_MARGIN = sr.IN_REGION_MARGIN + 0.001  # m inside F that needs no correction (1 mm inside the accepted part)
 CORRECT_CONTACT = 0.006  # m: finger-object distance accepted when verifying a correction kinematically
 MAX_CANDIDATES = 6  # distinct adapted configurations tried by slide_plan (adapt's top_k full ones and its 2c relocations)
 PUSH_COS = 0.7  # a side push tries targets within about 45 deg of its push direction first
@@ -140,8 +140,9 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
     # the band as the object lies (uncapped: a ruler lying along the edge is turned across it below)
     region = sr.final_region(manip, world.scene, transform_points(T0, mesh.vertices), least=False)
     start = sr.pose_checks(region, T0, mesh)
+    # in_final_region of a push's result needs the centroid (and overhang) in_region_margin (m) inside F
     section: dict[str, Any] = {"final_region": region, "manipulation": manip.name, "trials": [],
-                               "object_pose_initial": pose_initial.to_dict()}
+                               "object_pose_initial": pose_initial.to_dict(), "in_region_margin": sr.IN_REGION_MARGIN}
     T0_recorded = pose_to_matrix(Pose.from_dict(section["object_pose_initial"]))  # as verify reads it
     if start["in_region"] and start["upright"]:
         section.update(waypoints=[], object_pose_final=pose_initial.to_dict(), in_final_region=True,
@@ -237,7 +238,7 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
                       backoff=backoff)
         world.set_object_pose(body, T0)
         times = sim["times"]
-        check = sr.pose_checks(reg, sim["T_final"], mesh)
+        check = sr.pose_checks(reg, sim["T_final"], mesh, margin=sr.IN_REGION_MARGIN)
         frac = float(np.mean(sim["contact"]))
         ok = check["in_region"] and check["upright"] and frac >= manip.constraints.min_contact_fraction
         record.update(simulated=True, success=bool(ok), contact_fraction=frac, qm=check["qm"],
@@ -411,6 +412,9 @@ def _why(check: dict, frac: float, need: float) -> str:
         parts.append(f"object {check['d_region']:.3f} m outside F")
     if check.get("off_band", 0.0) > 0.0:
         parts.append(f"overhang {check['overhang']:.2f} misses its band by {check['off_band'] * 1000:.1f} mm")
+    if check["d_region"] == 0.0 and check.get("off_band", 0.0) == 0.0 and "inland" in check \
+            and check["inland"] < sr.IN_REGION_MARGIN:
+        parts.append(f"object only {check['inland'] * 1000:.1f} mm inside F (< {sr.IN_REGION_MARGIN * 1000:.0f} mm)")
     if not check["upright"]:
         parts.append(f"tilted {np.degrees(check['tilt']):.1f} deg")
     if frac < need:

@@ -31,6 +31,10 @@ SUPPORT_BAND = 0.003  # m: vertices this close to the lowest one form the suppor
 MIN_OVERHANG = 0.025
 #: A band narrower than this (m) across the edge is empty: no slide places an object that finely.
 MIN_BAND = 0.003
+#: A slide's final pose is in F only this far (m) inside its boundary (polygon and overhang bounds):
+#: the push amplifies last-bit differences (a quaternion round trip of the commanded poses moved a
+#: CD's final pose 0.3-3.2 mm), so a pose on the boundary may replay outside F elsewhere.
+IN_REGION_MARGIN = 0.002
 
 
 def clip_convex(polygon, clip) -> np.ndarray:
@@ -175,18 +179,22 @@ def edge_distance(poly, q) -> float:
     return _nearest_on_boundary(np.asarray(poly, float).reshape(-1, 2), np.asarray(q, float)[:2])[1]
 
 
-def pose_checks(region: dict, T_world_object: np.ndarray, mesh) -> dict:
+def pose_checks(region: dict, T_world_object: np.ndarray, mesh, margin: float = 0.0) -> dict:
     """Where an object pose stands with respect to F and the pose constraints, and its Qm.
 
+    ``in_region`` needs the centroid at least ``margin`` (m) inside the polygon and the overhang at
+    least ``margin`` inside its bounds (:data:`IN_REGION_MARGIN` for a slide's result); Qm ignores it.
     Returns ``centroid`` (3,), ``in_region``, ``tilt`` (rad), ``upright`` (tilt <= 10 deg),
     ``overhang`` (fraction over the near edge or None), ``off_band`` (m the overhang misses its bounds
-    by, 0 without a band), ``d_region``, ``d_constraints``, ``qm``.
+    by, 0 without a band), ``d_region``, ``inland`` (m inside F: the smaller of the centroid's distance
+    to the polygon's boundary and the overhang's to its bounds; negative outside), ``d_constraints``, ``qm``.
     """
     from pregrasp_cli.geometry import tilt_angle
 
     c = transform_points(T_world_object, np.asarray(mesh.centroid, float)[None])[0]
     tilt = float(tilt_angle(T_world_object[:3, :3]))
     d_f = distance(region["polygon"], c[:2])
+    inland = -d_f if d_f > 0.0 or len(region["polygon"]) < 3 else edge_distance(region["polygon"], c[:2])
     d_c = max(0.0, tilt - MAX_TILT)
     over, off_band = None, 0.0
     if region.get("edge_x") is not None:  # the final pose's own overhang, whatever yaw the band was made for
@@ -194,12 +202,15 @@ def pose_checks(region: dict, T_world_object: np.ndarray, mesh) -> dict:
         e = extent_across_edge(verts, (1.0, 0.0))
         over = float(np.clip((region["edge_x"] - verts[:, 0].min()) / max(e, 1e-9), 0.0, 1.0))
         o_lo, o_hi = region["overhang"]
-        off_band = max(0.0, (o_lo - over) * e, (over - o_hi) * e, (region.get("min_overhang") or 0.0) - over * e)
+        band = min((over - o_lo) * e, (o_hi - over) * e, over * e - (region.get("min_overhang") or 0.0))
+        off_band = max(0.0, -band)
+        inland = min(inland, band)
         d_c += off_band
     d_f = float(min(d_f, 10.0))
     return {
         "centroid": [float(v) for v in c],
-        "in_region": bool(d_f == 0.0 and off_band == 0.0),
+        "in_region": bool(d_f == 0.0 and off_band == 0.0 and inland >= margin),
+        "inland": float(max(inland, -10.0)),
         "off_band": float(off_band),
         "tilt": tilt,
         "upright": bool(tilt <= MAX_TILT),

@@ -19,8 +19,10 @@ the tolerance it was held to:
     the recorded push (commanded palm poses, times, hand joints, press direction) replayed through
     physics on a fresh World (``slide_physics.push``, the mechanism the slide phase records); the
     replayed object poses at every waypoint and at the end must lie within 1 cm and 5 deg of the
-    recorded ones; the replayed final pose (own code) must have its mesh centroid inside F, stand
-    upright within 10 deg and meet F's overhang bound.
+    recorded ones (with the same pybullet build the replay is the slide's push bit for bit: the
+    slide commands the poses as recorded, each push on a reset client); the replayed final pose
+    (own code) must have its mesh centroid inside F, stand upright within 10 deg and meet F's
+    overhang bound, and a recorded final pose claimed in F must lie ``slide.in_region_margin`` inside it.
 ``grasp.contacts_on_surface``
     every contact, taken into the object frame at ``grasp.object_pose``, within
     :data:`SURFACE_TOLERANCE` of the mesh surface (trimesh, ``geometry.project_to_surface``); and

@@ -203,7 +203,8 @@ def _boundary_distance(poly: np.ndarray, p: np.ndarray) -> float:
 
 def check_slide_region(ctx: _Ctx) -> Check:
     """The (replayed) final pose: mesh centroid inside F, upright within 10 deg, overhang in bounds
-    (and at least ``min_overhang`` m when the plan records one)."""
+    (and at least ``min_overhang`` m when the plan records one); a pushed object recorded in F lies
+    at least the plan's ``in_region_margin`` (m) inside it at its recorded final pose."""
     s = ctx.plan["slide"]
     region = s.get("final_region") or {}
     if isinstance(region, list):  # the polygon of conventions.md; the rest of F under final_region_info
@@ -223,6 +224,14 @@ def check_slide_region(ctx: _Ctx) -> Check:
         value["distance_to_boundary"] = _boundary_distance(poly, c[:2]) * (1 if inside else -1)
         if not inside:
             problems.append(f"centroid {-value['distance_to_boundary'] * 1000:.1f} mm outside F")
+    margin = s.get("in_region_margin")  # the slide's own rule for the recorded pose (plans since it was added)
+    if margin and s.get("in_final_region") and s.get("waypoints") and len(poly) >= 3:
+        rec = _pose(s["object_pose_final"], "slide.object_pose_final", ctx.source)
+        rc = transform_points(rec, np.asarray(mesh.centroid)[None])[0][:2]
+        value["recorded_distance_to_boundary"] = _boundary_distance(poly, rc) * (1 if _inside(poly, rc) else -1)
+        if value["recorded_distance_to_boundary"] < float(margin) - 1e-9:
+            problems.append(f"recorded final centroid {value['recorded_distance_to_boundary'] * 1000:.1f} mm inside F "
+                            f"< in_region_margin {float(margin) * 1000:.1f} mm")
     if value["tilt_deg"] > math.degrees(MAX_TILT):
         problems.append(f"tilted {value['tilt_deg']:.1f} deg")
     if region.get("edge_x") is not None and region.get("overhang") is not None:
@@ -239,7 +248,7 @@ def check_slide_region(ctx: _Ctx) -> Check:
     which = "replayed" if ctx.extra.get("replayed") else "recorded"
     return Check("slide.in_region", FAIL if problems else PASS, value,
                  {"max_tilt_deg": math.degrees(MAX_TILT), "overhang": region.get("overhang"),
-                  "min_overhang": region.get("min_overhang")},
+                  "min_overhang": region.get("min_overhang"), "in_region_margin": margin},
                  f"own point-in-polygon on the {which} final pose", "; ".join(problems))
 
 
