@@ -34,8 +34,8 @@ action and C_S does not differ between them). A candidate whose links penetrate 
 table by more than 2 mm never passes.
 
 Candidates are sorted by: adapted first, then Qp (or pre-score) descending, preshape name, spec
-index, rules, origin. The World may be reused across trials: :func:`prepare_world` removes
-objects and resets the joints, and every IK starts from a fixed seed with a random stream keyed
+index, rules, origin. The World may be reused across trials: :func:`prepare_world` resets the
+simulation and the joints, and every IK starts from a fixed seed with a random stream keyed
 by the candidate, so the output does not depend on what ran before.
 """
 
@@ -115,9 +115,13 @@ class _Candidate:
 
 
 def prepare_world(world, trial: Trial) -> None:
-    """Make a (possibly reused) World ready for a trial: no objects, arm at ready, hand at 0."""
-    for body in list(world.objects):
-        world.remove_body(body)
+    """Make a (possibly reused) World ready for a trial: reset (no objects), arm at ready, hand at 0.
+
+    A reset rather than removing the last trial's objects (~50 ms): on an emptied World the ruler's
+    adapt section at pose 3 differed after pose 2 had run there (pybullet's collision state keeps
+    its history), and so did its slide.
+    """
+    world.reset_simulation()
     world.set_joints({n: 0.0 for n in world.hand_joint_names}, couple=False)
     world.set_joints(arm_ready(world), couple=False)
 
