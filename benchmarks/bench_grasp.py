@@ -1,4 +1,5 @@
-"""Benchmark of phase 4: per-object successes and the median grasp time per trial.
+"""Benchmark of phase 4: per-object successes, the median grasp time per trial and the physics
+work (steps and simulation resets, which do not depend on the machine's load).
 
 Objects are placed directly at poses inside their final regions (default scene, near edge at
 x = 0.25 m): flat objects overhanging the edge by about a third (flat_slide_to_edge), heavy boxes
@@ -15,6 +16,7 @@ import statistics
 import sys
 import tempfile
 import time
+from collections import Counter
 from pathlib import Path
 
 from pregrasp_cli import assets, constants
@@ -66,7 +68,7 @@ def main(argv=None) -> int:
     ap.add_argument("-v", "--verbose", action="store_true", help="each grasp type's reasons")
     args = ap.parse_args(argv)
     scene = assets.load_scene(args.scene)
-    times, ok, n = [], 0, 0
+    times, ok, n, work = [], 0, 0, Counter()
     # a fresh database seeded from templates/ (the user's database keeps whatever it was seeded with)
     with tempfile.TemporaryDirectory() as tmp, TemplateStore.open(Path(tmp) / "bench.sqlite", seed=True) as store:
         for name, (category, overhang, poses) in POSES.items():
@@ -93,9 +95,11 @@ def main(argv=None) -> int:
                           f"type={sec.get('grasp_type')} {sec['reason'][:80]}", file=sys.stderr)
                     for entry in sec["tried"] if args.verbose else ():
                         print(f"    {entry['grasp_type']}: {entry['reason']}", file=sys.stderr)
+                work.update(world.stats)
             ok += wins
             print(f"  {name}: {wins}/{len(poses) if not args.direct else 1}", file=sys.stderr)
-    print(f"trials {n}, successes {ok}, median grasp time {statistics.median(times):.2f} s", file=sys.stderr)
+    print(f"trials {n}, successes {ok}, median grasp time {statistics.median(times):.2f} s, "
+          f"physics steps {work['steps']}, simulation resets {work['resets']}", file=sys.stderr)
     return 0
 
 

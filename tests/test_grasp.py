@@ -513,10 +513,16 @@ def test_a_good_sample_that_fails_its_lift_does_not_skip_the_rest_of_its_batch(m
             quality = SimpleNamespace(force_closure=good, epsilon_l1=0.5 if good else 0.0)
             return SimpleNamespace(stable=good, epsilon=0.5 if good else 0.0, reason="x", quality=quality, joints=None)
 
-    world = SimpleNamespace(restore=lambda _id: None, snapshot=lambda: 0)
-    monkeypatch.setattr(G, "lift_test", lambda *a, **k: SimpleNamespace(passed=False, reason="slipped"))
-    monkeypatch.setattr(G, "_setup", lambda *a: 1)  # the lift's fresh simulation is set up again
+    twin, lifted_on = object(), []
+    world = SimpleNamespace(restore=lambda _id: None, snapshot=lambda: 0, scratch=lambda: twin)
+
+    def lift(w, *a, **k):
+        lifted_on.append(w)
+        return SimpleNamespace(passed=False, reason="slipped")
+
+    monkeypatch.setattr(G, "lift_test", lift)
     entry = {"seconds": 0.0, "samples": 0, "stable": 0, "lifts": 0}
     out = G._plan_level(world, Sampler(), [0, 1], SimpleNamespace(obj=None), None, None, 1, entry, {},
                         seed=0, mu=0.5, finger_torque=0.8, time_cap=None)
     assert out is None and seen == list(range(10)) and entry["lifts"] == 2
+    assert lifted_on == [twin, twin]  # the lifts leave the planning World's state alone

@@ -124,6 +124,22 @@ def test_connect_close_leaves_no_client():
     assert not w2.connected and cid >= 0
 
 
+def test_scratch_world_is_a_twin_on_its_own_client_sharing_the_work_counters(hand_world):
+    w = hand_world
+    s = w.scratch()
+    assert s is w.scratch() and s.client_id != w.client_id and s.connected
+    assert s.joint_names == w.joint_names and s.disabled_pairs == w.disabled_pairs
+    files = [[v[4] for v in x._p.getVisualShapeData(x.robot)] for x in (w, s)]
+    assert files[0] != files[1]  # the twin loads no visual meshes (pybullet draws its collision shapes)
+    w.set_joints({"lbr_iiwa_joint_2": 0.4})
+    s.reset_simulation()
+    s.step(7)
+    assert w.get_joints(["lbr_iiwa_joint_2"]).positions == (0.4,)  # the twin leaves this World alone
+    assert w.stats["steps"] == 7 and w.stats["resets"] == 1 and s.stats is w.stats
+    w.close()
+    assert not s.connected
+
+
 def test_table_top_is_at_table_height(world):
     lo, hi = world.aabb(world.table)
     assert hi[2] == pytest.approx(TABLE_HEIGHT, abs=1e-6)

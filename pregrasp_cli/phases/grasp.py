@@ -13,7 +13,9 @@ each batch are ranked by the Ferrari-Canny epsilon (L1) and lift-tested in physi
 infeasible: the robot has one arm.
 
 The phase takes the World and the template store and does no file IO; it empties the World's
-simulation (planning and every lift start from a fresh state, so a seed gives the same plan).
+simulation (planning starts from a fresh state, so a seed gives the same plan). Every lift runs on
+a fresh simulation of the World's :meth:`~pregrasp_cli.sim.World.scratch` twin, so the planning
+state stays as it was.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from pregrasp_cli.errors import InputError, SimulationError
+from pregrasp_cli.errors import InputError
 from pregrasp_cli.geometry import matrix_to_pose, region_polygon_world
 from pregrasp_cli.model import GraspType, Pose
 from pregrasp_cli.phases.context import Trial
@@ -115,7 +117,7 @@ def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], 
     winner = None
     if live:
         body = _setup(world, trial, object_pose)
-        state = [world.snapshot(), body]  # refreshed after every lift (a lift rebuilds the simulation)
+        state = [world.snapshot(), body]  # the lifts run on world.scratch(): this snapshot stays valid
         try:
             sampler = GraspSampler(world, body, object_pose, obj.mesh.vertices, obj.mesh.center_mass, mu,
                                    arm_ready(world), mesh=obj.mesh)
@@ -175,9 +177,9 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
 
     The physics state with the object at rest (``state`` = [snapshot id, body]) is restored
     before every batch (pybullet-notes: snapshot once, restore many times). Every lift test runs on a
-    fresh simulation, as ``pregrasp verify`` replays it: a restored snapshot keeps the motors' last
-    targets and forces, and the same lift then slipped 1.5 mm or 7.2 mm depending on what ran
-    before it. ``state`` is refreshed afterwards.
+    fresh simulation of ``world.scratch()``, as ``pregrasp verify`` replays it: a lift after a
+    restored snapshot depends on what ran before it (the same lift slipped 1.5 mm or 7.2 mm; a
+    restore keeps contact caches and the motors' last targets), a reset of the client does not.
     """
     obj = trial.obj
     entry["refinements"] = level
@@ -208,11 +210,8 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
         for s in stable[:MAX_LIFTS]:
             entry["lifts"] += 1
             with silence_stdout():  # on a fresh simulation, as `pregrasp verify` replays it
-                lift = lift_test(world, obj, object_pose, grasp, s.joints, finger_torque=finger_torque, seed=seed)
-                body = _setup(world, trial, object_pose)
-            if body != state[1]:
-                raise SimulationError(f"the object came back as body {body}, not {state[1]}, after a lift")
-            state[0] = world.snapshot()
+                lift = lift_test(world.scratch(), obj, object_pose, grasp, s.joints, finger_torque=finger_torque,
+                                 seed=seed)
             if lift.passed:
                 # the full quality (with Linf) of the winner only: Linf costs 10-20 ms
                 s.quality = evaluate_grasp(s.contacts, mu=mu, center=sampler.center,

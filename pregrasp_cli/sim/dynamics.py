@@ -40,7 +40,8 @@ class DynamicsMixin:
     # -- dynamics ---------------------------------------------------------------------------
 
     def step(self, n: int = 1) -> None:
-        """Advance the physics by ``n`` steps of :data:`TIME_STEP`."""
+        """Advance the physics by ``n`` steps of :data:`TIME_STEP` (counted in ``stats["steps"]``)."""
+        self.stats["steps"] += int(n)
         for _ in range(int(n)):
             self._p.stepSimulation()
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+from collections import Counter
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -95,12 +96,22 @@ class World(DynamicsMixin, CollisionMixin):
         Connect with the pybullet GUI instead of DIRECT.
     floor : bool
         Add a ground plane at z = 0.
+    visuals : bool
+        Load visual shapes (pictures need them; physics does not).
+
+    Attributes
+    ----------
+    stats : collections.Counter
+        Physics work done: ``"steps"`` (:meth:`step`) and ``"resets"`` (:meth:`reset_simulation`),
+        shared with the :meth:`scratch` World.
     """
 
     def __init__(self, scene: Scene, hand: HandSpec | None = None, *, robot_urdf: str | Path | None = None,
-                 gui: bool = False, floor: bool = True):
+                 gui: bool = False, floor: bool = True, visuals: bool = True):
         self.scene = scene
         self.hand = hand
+        self.stats: Counter = Counter()
+        self._scratch: World | None = None
         if robot_urdf is None:
             if hand is None:
                 robot_urdf = resolve_urdf(scene.robot.arm)
@@ -112,6 +123,7 @@ class World(DynamicsMixin, CollisionMixin):
         if not self.robot_urdf.is_file():
             raise HandError(f"robot URDF not found: {self.robot_urdf}", field="robot_urdf")
         self._floor = floor
+        self._visuals = visuals
         with silence_stdout():
             self._p = _Client(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
         self.client_id: int = self._p._client
@@ -134,7 +146,10 @@ class World(DynamicsMixin, CollisionMixin):
         return self.client_id >= 0 and pybullet.isConnected(physicsClientId=self.client_id)
 
     def close(self) -> None:
-        """Disconnect the client (idempotent)."""
+        """Disconnect the client and the :meth:`scratch` World's (idempotent)."""
+        if self._scratch is not None:
+            self._scratch.close()
+            self._scratch = None
         if self.client_id >= 0:
             with contextlib.suppress(pybullet.error):
                 pybullet.disconnect(physicsClientId=self.client_id)
@@ -143,8 +158,20 @@ class World(DynamicsMixin, CollisionMixin):
 
     def reset_simulation(self) -> None:
         """Empty the client and rebuild table and robot; added objects and constraints are gone."""
+        self.stats["resets"] += 1
         self._p.resetSimulation()
         self._build()
+
+    def scratch(self) -> World:
+        """A second World with this one's scene and robot, on its own client without visual shapes,
+        for simulations that must leave this World's state alone (the lift test empties its World).
+
+        Made on first use, closed with this World; it shares :attr:`stats`.
+        """
+        if self._scratch is None:
+            self._scratch = World(self.scene, self.hand, robot_urdf=self.robot_urdf, floor=self._floor, visuals=False)
+            self._scratch.stats = self.stats
+        return self._scratch
 
     def _build(self) -> None:
         p, scene = self._p, self.scene
@@ -164,7 +191,8 @@ class World(DynamicsMixin, CollisionMixin):
                 raise InputError("must be positive", field="table.size")
             half = [s / 2 for s in t.size]
             col = p.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
-            vis = p.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=[0.6, 0.45, 0.3, 1])
+            vis = p.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=[0.6, 0.45, 0.3, 1]) \
+                if self._visuals else -1
             self.table = p.createMultiBody(0, col, vis, [t.center[0], t.center[1], t.height - t.size[2] / 2])
             p.changeDynamics(self.table, -1, lateralFriction=fr.object_table)
             base = scene.robot.base_pose
@@ -172,10 +200,13 @@ class World(DynamicsMixin, CollisionMixin):
             if base.position[2] > 0.01:  # a static pedestal from the floor up to the arm base
                 ph = [PEDESTAL_HALF_WIDTH, PEDESTAL_HALF_WIDTH, base.position[2] / 2]
                 col = p.createCollisionShape(pybullet.GEOM_BOX, halfExtents=ph)
-                vis = p.createVisualShape(pybullet.GEOM_BOX, halfExtents=ph, rgbaColor=[0.3, 0.3, 0.3, 1])
+                vis = p.createVisualShape(pybullet.GEOM_BOX, halfExtents=ph, rgbaColor=[0.3, 0.3, 0.3, 1]) \
+                    if self._visuals else -1
                 self.pedestal = p.createMultiBody(0, col, vis, [base.position[0], base.position[1], ph[2]])
             flags = (pybullet.URDF_USE_SELF_COLLISION | pybullet.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
                      | pybullet.URDF_USE_INERTIA_FROM_FILE)  # links without shapes keep their inertia
+            if not self._visuals:
+                flags |= pybullet.URDF_IGNORE_VISUAL_SHAPES
             try:
                 self.robot = p.loadURDF(str(self.robot_urdf), list(base.position), list(base.quat_xyzw),
                                         useFixedBase=True, flags=flags)
