@@ -80,9 +80,12 @@ def test_lift_fails_when_the_hand_holds_nothing(store, trial):
         grasp = store.grasp_types(["tripod"])[0]
         world.set_joints(grasp.joints_open)
         world.set_joints(arm_ready(world))
-        result = lift_test(world, trial.obj, pose, grasp, world.get_joints())
+        joints = world.get_joints()
+        result = lift_test(world, trial.obj, pose, grasp, joints)
+        twin = lift_test(world.scratch(), trial.obj, pose, grasp, joints)
     finally:
         world.close()
+    assert twin == result  # the planner's scratch World (own client, no visual meshes) runs the same lift
     assert not result.passed and "moved" in result.reason
     assert result.hand_rise > 0.01 and result.hand_rise <= LIFT_HEIGHT + 0.005
     assert result.object_displacement > 0.01 and abs(result.object_rise) < 0.01
