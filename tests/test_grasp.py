@@ -80,9 +80,12 @@ def test_lift_fails_when_the_hand_holds_nothing(store, trial):
         grasp = store.grasp_types(["tripod"])[0]
         world.set_joints(grasp.joints_open)
         world.set_joints(arm_ready(world))
-        result = lift_test(world, trial.obj, pose, grasp, world.get_joints())
+        joints = world.get_joints()
+        result = lift_test(world, trial.obj, pose, grasp, joints)
+        twin = lift_test(world.scratch(), trial.obj, pose, grasp, joints)
     finally:
         world.close()
+    assert twin == result  # the planner's scratch World (own client, no visual meshes) runs the same lift
     assert not result.passed and "moved" in result.reason
     assert result.hand_rise > 0.01 and result.hand_rise <= LIFT_HEIGHT + 0.005
     assert result.object_displacement > 0.01 and abs(result.object_rise) < 0.01
@@ -513,10 +516,16 @@ def test_a_good_sample_that_fails_its_lift_does_not_skip_the_rest_of_its_batch(m
             quality = SimpleNamespace(force_closure=good, epsilon_l1=0.5 if good else 0.0)
             return SimpleNamespace(stable=good, epsilon=0.5 if good else 0.0, reason="x", quality=quality, joints=None)
 
-    world = SimpleNamespace(restore=lambda _id: None, snapshot=lambda: 0)
-    monkeypatch.setattr(G, "lift_test", lambda *a, **k: SimpleNamespace(passed=False, reason="slipped"))
-    monkeypatch.setattr(G, "_setup", lambda *a: 1)  # the lift's fresh simulation is set up again
+    twin, lifted_on = object(), []
+    world = SimpleNamespace(restore=lambda _id: None, snapshot=lambda: 0, scratch=lambda: twin)
+
+    def lift(w, *a, **k):
+        lifted_on.append(w)
+        return SimpleNamespace(passed=False, reason="slipped")
+
+    monkeypatch.setattr(G, "lift_test", lift)
     entry = {"seconds": 0.0, "samples": 0, "stable": 0, "lifts": 0}
     out = G._plan_level(world, Sampler(), [0, 1], SimpleNamespace(obj=None), None, None, 1, entry, {},
                         seed=0, mu=0.5, finger_torque=0.8, time_cap=None)
     assert out is None and seen == list(range(10)) and entry["lifts"] == 2
+    assert lifted_on == [twin, twin]  # the lifts leave the planning World's state alone
