@@ -32,6 +32,7 @@ from pregrasp_cli.model import JointState, Pose
 from pregrasp_cli.phases import slide_physics as sp
 from pregrasp_cli.phases import slide_region as sr
 from pregrasp_cli.phases.region_fit import fit_memo
+from pregrasp_cli.phases.slide_start import centre_press
 
 YAW_RANGE = 0.25  # rad of hand-yaw variation per target
 YAW_RANGE_EDGE = 1.6  # rad for regions with an overhang bound: the hand turns towards the near edge to reach it
@@ -167,6 +168,10 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
                        success=False, reason="no finger touches the object at the adapted configuration")
         return section
     press_dir = sp.press_direction([c.normal for c in touching.values()])
+    if press_dir[2] < -0.5:  # a top drag presses about the centroid (slide_start)
+        joints = centre_press(world, body, T0, mesh, joints, links, rng_seed=seed)
+        arm = world.get_joints(world.arm_joint_names)
+        touching = world.link_contacts(links, body)
     c0 = np.asarray(start["centroid"])
     rng = np.random.default_rng(seed)
     yaw_range = YAW_RANGE_EDGE if region["overhang"] is not None else YAW_RANGE

@@ -1,0 +1,113 @@
+"""The start configuration of a top drag: the press centred over the object (slide phase, method.md A8).
+
+A hand pressing from above drags the object by friction at its finger contacts. Where those
+contacts lie all on one side of the top, near its edge, the drag fails: the fingertips creep
+towards the edge over a long drag and slide off it (or start on a rounded rim, whose tilted
+normal leaves too little friction to pull), and the object stays behind. Measured on the cookie
+tin (200 mm lid): the adapted lid press had its fingertips 40-75 mm from the lid centre towards the
+robot; dragged 0.45 m it lost contact and ended 80 mm short of F, while the same configuration
+moved 30 or 60 mm further onto the lid reached F. :func:`centre_press` shifts the hand
+horizontally so that its top contacts lie about the object's centroid, with verified arm IK,
+finger contact on top and no table collision; shorter shifts are tried when the full one fails.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pregrasp_cli.geometry import transform_points
+from pregrasp_cli.model import JointState
+
+MIN_UP = 0.5  # contact normal z from which a contact counts as on top (as slide_physics.press_direction)
+OFF_CENTRE = 0.3  # the hand is moved when its top contacts' centre lies this share of the footprint's reach off
+SHIFT_SCALES = (1.0, 0.75, 0.5)  # shares of the full shift tried in turn
+ROUNDS = 3  # shifts at most, each from the contacts the last one left
+MAX_EXTRA_DEPTH = 0.001  # m: a shifted configuration may penetrate the object at most this much deeper
+RAISE = 0.03  # m: the shifted hand is lowered from this high above the adapted one ...
+RAISE_STEP = 0.002  # m: ... in steps of this until a finger touches the top
+
+
+def top_contact_offset(touching: dict, centroid_xy) -> np.ndarray | None:
+    """(2,) horizontal offset from the mean top contact (normal z >= MIN_UP) to ``centroid_xy``, or None."""
+    top = [np.asarray(c.position, float)[:2] for c in touching.values() if c.normal[2] >= MIN_UP]
+    if not top:
+        return None
+    return np.asarray(centroid_xy, float)[:2] - np.mean(top, axis=0)
+
+
+def _depth(world, body: int) -> float:
+    return max([0.0] + [-c.distance for c in world.closest_points(world.robot, body, 0.0)])
+
+
+def _share(world, body: int, links: list[str], c, verts) -> tuple[float, np.ndarray | None]:
+    """How far the robot's mean top contact lies off the centroid ``c`` (3,), as a share of the footprint's
+    reach in that direction (of world vertices ``verts``), and the (2,) offset; (inf, None) without one."""
+    from pregrasp_cli.phases.slide_region import support_reach
+
+    d = top_contact_offset(world.link_contacts(links, body), c[:2])
+    if d is None:
+        return float("inf"), None
+    if float(np.linalg.norm(d)) < 1e-6:
+        return 0.0, d
+    return float(np.linalg.norm(d)) / max(support_reach(verts, c, -d), 1e-6), d
+
+
+def _lowered(world, body: int, links: list[str], T_palm: np.ndarray, arm: JointState, depth0: float,
+             rng_seed: int) -> bool:
+    """Put the palm at ``T_palm`` raised by :data:`RAISE`, then lower it until a finger link touches the top.
+
+    False (the robot anywhere) when arm IK fails, a link runs into the object deeper than ``depth0``
+    plus :data:`MAX_EXTRA_DEPTH` (a thumb beside the rim) or the robot then collides with the table.
+    """
+    palm = world.hand.palm_link
+    for h in np.arange(RAISE, -RAISE_STEP / 2, -RAISE_STEP):
+        T = T_palm.copy()
+        T[2, 3] += h
+        if not world.arm_ik(palm, T, seed=arm, max_tries=3, rng=rng_seed, apply=True).success:
+            return False
+        if _depth(world, body) > depth0 + MAX_EXTRA_DEPTH:
+            return False
+        if any(v.normal[2] >= MIN_UP for v in world.link_contacts(links, body).values()):
+            return not [x for x in world.robot_collisions(exclude=[body]) if x[1] in ("table", "floor", "pedestal")]
+    return False
+
+
+def centre_press(world, body: int, T_world_object: np.ndarray, mesh, joints: JointState, links: list[str],
+                 *, rng_seed: int = 0) -> JointState:
+    """``joints`` with the hand moved so that its top contacts lie about the object's centroid.
+
+    The robot must be at ``joints`` (arm + hand). While the mean top contact (normal z >=
+    :data:`MIN_UP`) lies more than :data:`OFF_CENTRE` of the footprint's reach from the centroid's
+    vertical, the palm is moved horizontally by :data:`SHIFT_SCALES` of that offset in turn and
+    lowered onto the top (:func:`_lowered`); the first that touches is kept, at most
+    :data:`ROUNDS` times (a link that touches only once moved, like a curled little finger, sets the
+    next offset). The most centred configuration found is returned if it is more centred than
+    ``joints``, with the robot left at it; else ``joints``.
+    """
+    c = transform_points(T_world_object, np.asarray(mesh.centroid, float)[None])[0]
+    verts = transform_points(T_world_object, mesh.vertices)
+    share0, d = _share(world, body, links, c, verts)
+    if d is None or share0 <= OFF_CENTRE:
+        return joints
+    depth0 = _depth(world, body)
+    best, best_share, current = joints, share0, joints
+    for _ in range(ROUNDS):
+        world.set_joints(current)
+        T_palm = world.link_pose(world.hand.palm_link)
+        arm = world.get_joints(world.arm_joint_names)
+        for s in SHIFT_SCALES:
+            T = T_palm.copy()
+            T[:2, 3] += s * d
+            if _lowered(world, body, links, T, arm, depth0, rng_seed):
+                break
+            world.set_joints(current)
+        else:
+            break
+        current = world.get_joints()
+        share, d = _share(world, body, links, c, verts)
+        if share < best_share:
+            best, best_share = current, share
+        if share <= OFF_CENTRE or d is None:
+            break
+    world.set_joints(best)
+    return best
