@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from types import SimpleNamespace
 
 import numpy as np
@@ -46,6 +47,15 @@ def test_top_contact_offset_ignores_side_contacts():
     assert ss.top_contact_offset({"side": touching["side"]}, (0.0, 0.0)) is None
 
 
+@contextmanager
+def _tin_on_table(scene, tin):
+    """(kinematic World, physics World, tin body, (4, 4) tin pose): the tin far from the table's near edge."""
+    T0 = make_transform([0.6, 0.2, 0.72])
+    w, pw = _worlds(scene)
+    with w, pw:
+        yield w, pw, w.add_object(tin.mesh, tin.mass, T0), T0
+
+
 def _edge_press(w, b, T0, mesh, back: float):
     """A press configuration moved ``back`` m towards the robot base and lowered onto the top again."""
     joints = S.press_configuration(w, b, T0, mesh)
@@ -73,10 +83,7 @@ def _offset_share(w, b, T0, mesh, links):
 
 def test_centre_press_moves_an_edge_press_over_the_lid_and_keeps_a_centred_one(scene, tin):
     mesh = tin.mesh
-    T0 = make_transform([0.6, 0.2, 0.72])
-    w, pw = _worlds(scene)
-    with w, pw:
-        b = w.add_object(mesh, tin.mass, T0)
+    with _tin_on_table(scene, tin) as (w, _, b, T0):
         joints, links = _edge_press(w, b, T0, mesh, EDGE_BACK)
         assert _offset_share(w, b, T0, mesh, links) > 0.8  # the fingers press at the lid's near edge
         moved = ss.centre_press(w, b, T0, mesh, joints, links)
@@ -94,11 +101,29 @@ def test_an_edge_press_drags_the_tin_into_the_edge_region(scene, tin):
     from pregrasp_cli.store import TemplateStore
 
     mesh = tin.mesh
-    T0 = make_transform([0.6, 0.2, 0.72])
-    w, pw = _worlds(scene)
-    with TemplateStore.open(None) as store, w, pw:
+    with TemplateStore.open(None) as store, _tin_on_table(scene, tin) as (w, pw, b, T0):
         manip = store.get("manipulation", "cylinder_slide_to_edge")
-        b = w.add_object(mesh, tin.mass, T0)
         joints, _ = _edge_press(w, b, T0, mesh, EDGE_BACK)
         sec = S.slide(w, pw, manip, mesh, tin.mass, matrix_to_pose(T0), joints, seed=0, max_simulations=2)
     assert sec["success"], sec["reason"]
+
+
+def test_a_hovering_press_is_lowered_onto_the_top(scene, tin):
+    with _tin_on_table(scene, tin) as (w, _, b, T0):
+        joints = S.press_configuration(w, b, T0, tin.mesh)
+        w.set_joints(joints)
+        links = S.finger_links(w)
+        palm = w.hand.palm_link
+        T = w.link_pose(palm)
+        T[2, 3] += 0.04
+        assert w.arm_ik(palm, T, seed=w.get_joints(w.arm_joint_names), max_tries=3, rng=0, apply=True).success
+        assert not w.link_contacts(links, b)  # 40 mm above the lid
+        lowered = ss.lower_onto_top(w, b, links)
+        assert lowered is not None
+        assert any(c.normal[2] >= ss.MIN_UP for c in w.link_contacts(links, b).values())
+        assert abs(w.link_pose(palm)[2, 3] - (T[2, 3] - 0.04)) < 0.005  # about where the press touched
+        T[1, 3] -= 0.3  # beside the tin, 40 mm above its lid's height
+        assert w.arm_ik(palm, T, seed=w.get_joints(w.arm_joint_names), max_tries=3, rng=0, apply=True).success
+        q = w.get_joints()
+        assert ss.lower_onto_top(w, b, links) is None  # nothing under the hand: left as it was
+        assert np.allclose(w.get_joints().positions, q.positions)

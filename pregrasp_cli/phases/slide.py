@@ -32,7 +32,7 @@ from pregrasp_cli.model import JointState, Pose
 from pregrasp_cli.phases import slide_physics as sp
 from pregrasp_cli.phases import slide_region as sr
 from pregrasp_cli.phases.region_fit import fit_memo
-from pregrasp_cli.phases.slide_start import centre_press
+from pregrasp_cli.phases.slide_start import centre_press, lower_onto_top
 
 YAW_RANGE = 0.25  # rad of hand-yaw variation per target
 YAW_RANGE_EDGE = 1.6  # rad for regions with an overhang bound: the hand turns towards the near edge to reach it
@@ -162,6 +162,8 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
                                              "table and the arm's reach")
         return section
     touching = world.link_contacts(links, body)
+    if not touching and (lowered := lower_onto_top(world, body, links, rng_seed=seed)) is not None:
+        joints, arm, touching = lowered, world.get_joints(world.arm_joint_names), world.link_contacts(links, body)
     if not touching:
         section.update(waypoints=[], object_pose_final=pose_initial.to_dict(), in_final_region=False,
                        contact_fraction=0.0, max_joint_step=0.0, qm=start["qm"], already_in_region=False,
@@ -396,6 +398,8 @@ def candidate_ranks(world, manips: list, mesh, mass: float, pose_initial: Pose, 
     for manip, joints in zip(manips, joint_states):
         world.set_joints(joints)
         touching = world.link_contacts(links, body)
+        if not touching and lower_onto_top(world, body, links) is not None:  # a hovering press (see _slide)
+            touching = world.link_contacts(links, body)
         if not touching:
             ranks.append(3)
             continue

@@ -1,4 +1,4 @@
-"""The start configuration of a top drag: the press centred over the object (slide phase, method.md A8).
+"""The start configuration of a top drag: on the top, centred over the object (slide phase, method.md A8).
 
 A hand pressing from above drags the object by friction at its finger contacts. Where those
 contacts lie all on one side of the top, near its edge, the drag fails: the fingertips creep
@@ -9,6 +9,8 @@ robot; dragged 0.45 m it lost contact and ended 80 mm short of F, while the same
 moved 30 or 60 mm further onto the lid reached F. :func:`centre_press` shifts the hand
 horizontally so that its top contacts lie about the object's centroid, with verified arm IK,
 finger contact on top and no table collision; shorter shifts are tried when the full one fails.
+:func:`lower_onto_top` puts a hand that hovers over the object (no finger touches it) down onto
+its top, so that such a configuration is a top drag rather than no slide at all.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ ROUNDS = 3  # shifts at most, each from the contacts the last one left
 MAX_EXTRA_DEPTH = 0.001  # m: a shifted configuration may penetrate the object at most this much deeper
 RAISE = 0.03  # m: the shifted hand is lowered from this high above the adapted one ...
 RAISE_STEP = 0.002  # m: ... in steps of this until a finger touches the top
+LOWER = 0.1  # m: a hand hovering over the object is lowered at most this far onto its top
 
 
 def top_contact_offset(touching: dict, centroid_xy) -> np.ndarray | None:
@@ -53,14 +56,15 @@ def _share(world, body: int, links: list[str], c, verts) -> tuple[float, np.ndar
 
 
 def _lowered(world, body: int, links: list[str], T_palm: np.ndarray, arm: JointState, depth0: float,
-             rng_seed: int) -> bool:
-    """Put the palm at ``T_palm`` raised by :data:`RAISE`, then lower it until a finger link touches the top.
+             rng_seed: int, high: float = RAISE, low: float = 0.0) -> bool:
+    """Put the palm at ``T_palm`` raised by ``high`` (m), then lower it (down to ``low``) until a finger link
+    touches the top.
 
     False (the robot anywhere) when arm IK fails, a link runs into the object deeper than ``depth0``
     plus :data:`MAX_EXTRA_DEPTH` (a thumb beside the rim) or the robot then collides with the table.
     """
     palm = world.hand.palm_link
-    for h in np.arange(RAISE, -RAISE_STEP / 2, -RAISE_STEP):
+    for h in np.arange(high, low - RAISE_STEP / 2, -RAISE_STEP):
         T = T_palm.copy()
         T[2, 3] += h
         if not world.arm_ik(palm, T, seed=arm, max_tries=3, rng=rng_seed, apply=True).success:
@@ -111,3 +115,19 @@ def centre_press(world, body: int, T_world_object: np.ndarray, mesh, joints: Joi
             break
     world.set_joints(best)
     return best
+
+
+def lower_onto_top(world, body: int, links: list[str], *, rng_seed: int = 0) -> JointState | None:
+    """The robot's configuration with the hand lowered (at most :data:`LOWER`) until a finger link touches the top.
+
+    An adapted press from above can hover over a wide object (the cookie tin's lid press 26-96 mm
+    above the lid: no finger touches it, and the slide had no top drag to try). None when no finger
+    reaches the top without running into the object or the table (the robot is then back where it was).
+    """
+    start = world.get_joints()
+    T = world.link_pose(world.hand.palm_link)
+    arm = world.get_joints(world.arm_joint_names)
+    if _lowered(world, body, links, T, arm, _depth(world, body), rng_seed, high=0.0, low=-LOWER):
+        return world.get_joints()
+    world.set_joints(start)
+    return None
