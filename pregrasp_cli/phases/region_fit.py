@@ -3,7 +3,7 @@
 A slide into F is worth its time only if some grasp type of F (the preshape's, Eq. 6) can close
 across the object once it is there; method.md A6 names the opposite as a limitation of the method
 ("an object can be inside F yet not graspable by some grasp type"). The test is geometric and
-cheap, and orders M_t (:func:`order_manipulations`): a grasp type fits when its open aperture
+cheap, and narrows M_t (:func:`fit_memo`, used by the slide phase and the plan): a grasp type fits when its open aperture
 (thumb to the mean of the active fingertips, :func:`~pregrasp_cli.phases.grasp_frame.grasp_frame`)
 less a fingertip pad on each side (:data:`PAD`) is at least the object's span there:
 
@@ -69,12 +69,13 @@ def aperture(world, grasp) -> float:
     return _APERTURES[key]
 
 
-def region_fit(world, store, manip, mesh, pose, preshape: str | None = None) -> tuple[bool, str]:
+def region_fit(world, store, manip, mesh, pose, preshape: str | None = None, spans=None) -> tuple[bool, str]:
     """Whether a one-handed grasp type of ``manip``'s F (those ``preshape`` allows) spans the object.
 
+    ``spans`` is :func:`object_spans` of ``mesh`` at ``pose`` when the caller has it already.
     Returns (fits, why): why names the widest grasp type and the span it was measured against.
     """
-    width, height = object_spans(mesh, pose)
+    width, height = object_spans(mesh, pose) if spans is None else spans
     edge = manip.final_region.overhang is not None
     span = min(width, height) if edge else width
     try:
@@ -97,23 +98,14 @@ def region_fit(world, store, manip, mesh, pose, preshape: str | None = None) -> 
     return False, f"{manip.name}: its widest grasp, {best_name}, opens {best * 1000:.0f} mm, under the object's {what}"
 
 
-def order_manipulations(world, store, manips: list, mesh, pose, preshape: str | None = None):
-    """``manips`` with those whose F fits the object (:func:`region_fit`) first, order kept otherwise.
-
-    Returns (ordered manipulations, {name: why}).
-    """
-    fit = {m.name: region_fit(world, store, m, mesh, pose, preshape) for m in manips}
-    ordered = sorted(manips, key=lambda m: not fit[m.name][0])
-    return ordered, {n: why for n, (_, why) in fit.items()}
-
-
 def fit_memo(world, store, mesh, pose):
     """A memoised :func:`region_fit` for one object pose: ``fit(manipulation, preshape) -> (fits, why)``."""
     memo: dict[tuple, tuple[bool, str]] = {}
+    spans = object_spans(mesh, pose)  # the object's, once for every (manipulation, preshape)
 
     def fit(manip, preshape: str | None = None) -> tuple[bool, str]:
         if (preshape, manip.name) not in memo:
-            memo[preshape, manip.name] = region_fit(world, store, manip, mesh, pose, preshape)
+            memo[preshape, manip.name] = region_fit(world, store, manip, mesh, pose, preshape, spans)
         return memo[preshape, manip.name]
 
     return fit

@@ -426,8 +426,7 @@ def _why(check: dict, frac: float, need: float) -> str:
         parts.append(f"object {check['d_region']:.3f} m outside F")
     if check.get("off_band", 0.0) > 0.0:
         parts.append(f"overhang {check['overhang']:.2f} misses its band by {check['off_band'] * 1000:.1f} mm")
-    if check["d_region"] == 0.0 and check.get("off_band", 0.0) == 0.0 and "inland" in check \
-            and check["inland"] < sr.IN_REGION_MARGIN:
+    if check["d_region"] == 0.0 and check.get("off_band", 0.0) == 0.0 and check["inland"] < sr.IN_REGION_MARGIN:
         parts.append(f"object only {check['inland'] * 1000:.1f} mm inside F (< {sr.IN_REGION_MARGIN * 1000:.0f} mm)")
     if not check["upright"]:
         parts.append(f"tilted {np.degrees(check['tilt']):.1f} deg")
