@@ -457,3 +457,35 @@ def _on_connect(dbapi_connection, _record) -> None:
 def _on_begin(conn: Connection) -> None:
     # writers take the write lock up front (no lock upgrade deadlocks); readers begin deferred
     conn.exec_driver_sql("BEGIN IMMEDIATE" if conn.info.get("pregrasp_write") else "BEGIN")
+
+
+#: The one class of the single-class ablation (method.md A10 / Table 4)
+SINGLE_CLASS = "single_class"
+
+
+class SingleClassStore:
+    """A read-only view of a TemplateStore with one more category, :data:`SINGLE_CLASS`, holding
+    every preshape and manipulation of every category (the other categories are unchanged)."""
+
+    def __init__(self, store):
+        self._store = store
+        cats = store.categories()
+        pre = list(dict.fromkeys(n for c in cats for n in c.preshapes))
+        man = list(dict.fromkeys(n for c in cats for n in c.manipulations))
+        self._category = Category(name=SINGLE_CLASS, description="every example in one class (Table 4 ablation)",
+                                  preshapes=tuple(pre), manipulations=tuple(man))
+
+    def __getattr__(self, name):
+        return getattr(self._store, name)
+
+    def category(self, name: str) -> Category:
+        return self._category if name == SINGLE_CLASS else self._store.category(name)
+
+    def categories(self):
+        return [*self._store.categories(), self._category]
+
+    def preshapes(self, category: str):
+        return [self._store.get("preshape", n) for n in self.category(category).preshapes]
+
+    def manipulations(self, category: str):
+        return [self._store.get("manipulation", n) for n in self.category(category).manipulations]

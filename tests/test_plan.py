@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import signal
@@ -352,3 +353,52 @@ def test_cli_plan_render_writes_a_picture_beside_each_plan(tmp_env, tmp_path):
         assert im.size[1] == 240 and im.size[0] >= 320  # a strip of 320 x 240 keyframes
         lo, hi = im.convert("L").getextrema()
         assert hi - lo > 50  # not blank
+
+
+def test_only_a_performed_upright_slide_that_gained_qm_restarts():
+    def s_plan(success=False, waypoints=1, upright=True, qm=-0.02, qm0=-0.2, already=False):
+        s = {"waypoints": [{}] * waypoints, "performed_trial": 3, "trials": [{"index": 3, "upright": upright}],
+             "qm": qm, "qm_initial": qm0, "already_in_region": already}
+        return {"slide": s, "result": {"success": success}}
+
+    assert P._restartable(s_plan())
+    assert not P._restartable(s_plan(success=True))
+    assert not P._restartable(s_plan(already=True))
+    assert not P._restartable(s_plan(waypoints=0))  # nothing performed: the object did not move
+    assert not P._restartable(s_plan(upright=False))  # toppled
+    assert not P._restartable(s_plan(qm=-0.195))  # no nearer to F than where it started
+    assert P._restartable(s_plan(qm=-0.19))
+
+
+def test_a_restarts_trajectory_runs_through_its_push_and_records_where_the_object_rests(state):
+    """plan_trajectory with a restart slide before an already-in-F slide: home -> the restart's push,
+    the push, its end -> grasp, lift; every segment between pushes records the object's resting pose."""
+    from pregrasp_cli.model import JointState
+    from pregrasp_cli.phases.adapt import adapt_plan
+    from pregrasp_cli.phases.classify import classify_plan
+    from pregrasp_cli.phases.context import open_world, trial_from_plan
+    from pregrasp_cli.verify.replay import _object_rule
+
+    trial = P._trial(state, job("dictionary"))
+    adapted = adapt_plan(classify_plan(trial, state["classifier"]), "t", state["store"], pose_index=0)
+    cand = next(c for c in adapted["adapt"]["candidates"] if c["collision_free"])
+    trial = trial_from_plan(adapted, "t")
+    goal = JointState.from_dict(cand["joints"]).as_map()
+    back = dict(goal)
+    with open_world(trial) as world:
+        for n in world.arm_joint_names[1:3]:
+            back[n] -= 0.15  # the arm a little way back from the contact
+        p0 = adapted["object"]["pose_initial"]
+        p1 = copy.deepcopy(p0)  # where the restart's push left the object (here: where it was)
+        push = {"object_pose_initial": p0, "object_pose_final": p1,
+                "waypoints": [{"joints": JointState.from_map(back).to_dict()},
+                              {"joints": JointState.from_map(goal).to_dict()}]}
+        slide = {"object_pose_initial": p1, "object_pose_final": p1, "waypoints": [], "already_in_region": True}
+        grasp = {"joints": cand["joints"], "object_pose": p1}
+        section, ok, why = P.plan_trajectory(world, trial, slide, grasp, seed=3, restart_slides=(push,))
+    names = [s["name"] for s in section["segments"]]
+    assert names == ["home->restart-slide-0", "restart-slide-0", "restart-slide-0->grasp", "grasp->lift"], names
+    assert ok, why
+    assert section["segments"][0]["object_pose"] == p0 and section["segments"][2]["object_pose"] == p1
+    assert "object_pose" not in section["segments"][1] and "object_pose" not in section["segments"][3]
+    assert _object_rule("restart-slide-0") == "ignored" and _object_rule("restart-slide-0->grasp", True) == "recorded"

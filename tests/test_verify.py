@@ -355,3 +355,34 @@ def test_thin_plate_slide_with_finger_gap_replays(tmp_path):
     no_gap = copy.deepcopy(plan)
     no_gap["slide"]["press_gap"] = 0.0  # the replay is sensitive to it: without the gap it drifts off
     assert check(verify_plan(no_gap, "no_gap.json"), "slide.replay")["status"] == "fail"
+
+
+def restarted_plan(slide_plan: dict) -> dict:
+    """A plan that restarted (A4 step 3) after the real push of ``slide_plan`` and found the object in F
+    where that push left it: the push under ``plan.restarts``, the slide an already-in-F one from there."""
+    plan = copy.deepcopy(slide_plan)
+    pushed = plan.pop("slide")
+    end = pushed["object_pose_final"]
+    plan["slide"] = {"final_region": pushed["final_region"], "waypoints": [], "object_pose_initial": end,
+                     "object_pose_final": end, "in_final_region": True, "already_in_region": True,
+                     "contact_fraction": 1.0, "max_joint_step": 0.0, "qm": 0.0,
+                     "in_region_margin": pushed["in_region_margin"]}
+    plan["plan"] = {"restarts": [{"attempt": 0, "object_pose": end, "slide": pushed}]}
+    return plan
+
+
+def test_a_restarted_plan_replays_its_restart_pushes_first(slide_plan):
+    good = restarted_plan(slide_plan)
+    c = check(verify_plan(good, "restart.json"), "slide.replay")
+    assert c["status"] == "pass" and c["value"]["restarts"] == 1, c
+    assert c["value"]["restart_position_error"] < 1e-9
+    moved = copy.deepcopy(good)  # the restart's push recorded ending 3 cm from where it ends
+    moved["plan"]["restarts"][0]["slide"]["object_pose_final"]["position"][1] += 0.03
+    c = check(verify_plan(moved, "moved.json"), "slide.replay")
+    assert c["status"] == "fail" and "plan.restarts[0].slide replays 30.0 mm" in c["detail"], c
+    jump = copy.deepcopy(good)  # the slide starting 3 cm away from where the restart left the object
+    for key in ("object_pose_initial", "object_pose_final"):
+        jump["slide"][key] = copy.deepcopy(jump["slide"][key])
+        jump["slide"][key]["position"][0] += 0.03
+    c = check(verify_plan(jump, "jump.json"), "slide.replay")
+    assert c["status"] == "fail" and "slide starts 30.0 mm" in c["detail"], c

@@ -89,14 +89,17 @@ def _render(plan, path: Path, console) -> None:
         console.print(f"render: {path.name}: {exc}", markup=False)
 
 
-def _config(budget, max_targets, max_manipulations, max_preshapes, **extra):
+def _config(budget, max_targets, max_manipulations, max_preshapes, max_restarts, **extra):
     from pregrasp_cli.phases.plan import PlanConfig
 
     return PlanConfig(max_targets=max_targets, max_manipulations=max_manipulations, max_preshapes=max_preshapes,
+                      max_restarts=max_restarts,
                       budget=budget, **extra)
 
 
 def _config_options(f):
+    f = click.option("--max-restarts", type=int, default=1, show_default=True,
+                     help="Restarts from where the best slide by Qm left the object, when a slide misses F.")(f)
     f = click.option("--max-preshapes", type=int, default=3, show_default=True,
                      help="Adapted preshapes tried, best first (fallback 3).")(f)
     f = click.option("--max-manipulations", type=int, default=2, show_default=True,
@@ -136,7 +139,7 @@ def _config_options(f):
 @click.option("--db", "db_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Template database file (default: $PREGRASP_DB, else created from the shipped templates).")
 def plan_cmd(paths, output, scene_path, hand, poses, seed, workers, resume, trial_timeout, budget, max_targets,
-             max_manipulations, max_preshapes, force_category, mass, render, db_path) -> None:
+             max_manipulations, max_preshapes, max_restarts, force_category, mass, render, db_path) -> None:
     """Plan the objects (MESH or DIR...; default: the bundled test objects) on a scene, every phase.
 
     Writes one plan per object and pose with every phase and fallback in it, a summary (JSON on
@@ -165,7 +168,7 @@ def plan_cmd(paths, output, scene_path, hand, poses, seed, workers, resume, tria
     timeout = trial_timeout if trial_timeout and trial_timeout > 0 else None
     if budget is None and timeout is not None:
         budget = timeout * 2 / 3
-    config = _config(budget, max_targets, max_manipulations, max_preshapes)
+    config = _config(budget, max_targets, max_manipulations, max_preshapes, max_restarts)
     settings = PlanSettings(scene_path=str(scene_file), db_path=None if db_path is None else str(db_path),
                             hand=hand, seed=seed, config=config)
     jobs = jobs_for(objects, poses, scene=scene, mass=mass)
@@ -234,7 +237,8 @@ def _print_summary(summary, title: str) -> None:
 @_config_options
 @click.option("--db", "db_path", type=click.Path(dir_okay=False, path_type=Path), default=None)
 def bench_cmd(experiment, poses, seed, workers, output, objects_path, scene_path, hand, resume, trial_timeout, budget,
-              single_class_cap, direct_time_cap, max_targets, max_manipulations, max_preshapes, db_path) -> None:
+              single_class_cap, direct_time_cap, max_targets, max_manipulations, max_preshapes, max_restarts,
+              db_path) -> None:
     """Reproduce the experiments (method.md A10, A12): the tables beside the published numbers.
 
     Every trial's plan is kept under the output folder, so the figures can be checked from the
@@ -254,7 +258,8 @@ def bench_cmd(experiment, poses, seed, workers, output, objects_path, scene_path
         load_classifier(store, seed)
     timeout = trial_timeout if trial_timeout and trial_timeout > 0 else None
     budget = budget if budget is not None else (None if timeout is None else timeout * 2 / 3)
-    base = _config(budget, max_targets, max_manipulations, max_preshapes, direct_time_cap=direct_time_cap)
+    base = _config(budget, max_targets, max_manipulations, max_preshapes, max_restarts,
+                   direct_time_cap=direct_time_cap)
     settings = PlanSettings(scene_path=str(scene_file), db_path=None if db_path is None else str(db_path), hand=hand,
                             seed=seed, config=base)
     runs = {  # experiment -> method -> (settings, misclassify)

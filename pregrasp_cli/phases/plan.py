@@ -16,15 +16,21 @@ Control flow of :func:`plan_trial` (one object at one pose; phase ``plan``):
    slide manipulation of M_t = O.M ∩ S.M), ``next_preshape`` (the best candidate of the next-ranked
    adapted preshape), then a reported failure. ``PlanConfig`` bounds each level and the whole trial
    (``budget``: no new attempt starts after it).
-
-The failure of a slide does not move the object for the next attempt (every attempt starts from
-the initial pose in fresh physics): a known simplification of A4 step 3 ("execute the best
-manipulation by Qm and restart").
+5. Restart (A4 step 3): when an attempt's slide missed F but was performed (the best trial by Qm)
+   with the object left upright and at least ``RESTART_QM_GAIN`` closer to F by Qm, the trial adapts
+   again with the object where that slide left it and starts a new round of attempts from there (the
+   pipeline's slide first, then the fallbacks), at most ``PlanConfig.max_restarts`` times. A slide that
+   found no path, or that toppled the object, moves on to the fallbacks from the same pose. Every
+   other attempt starts from its round's pose in fresh physics. The plan records a restart as fallback
+   ``restart`` and, when the chosen attempt came after it, in ``plan.restarts`` (each with the slide it
+   performed); ``object.pose_initial`` stays the trial's, the chosen sections start where the last
+   restart left the object, and the trajectory runs through every performed slide.
 
 Seeds: attempt 0 uses the plan's seed (as the pipeline does). Every other random choice of a trial
 (fallback slide targets, the direct baseline's grasp-type order, the single-class preshape order)
-takes :func:`trial_seed` = sha256 of (run seed, object name, pose index, purpose), so a trial's output
-depends on nothing but its own inputs, whichever worker runs it and in whatever order.
+takes :func:`trial_seed` = sha256 of (run seed, object name, pose index, purpose; after a restart its
+round is part of the purpose), so a trial's output depends on nothing but its own inputs, whichever
+worker runs it and in whatever order.
 
 Batches: :func:`run_plans` runs :class:`PlanJob` s through :func:`plan_batch.run_batch`;
 :func:`summarise` and :func:`experiment_table` (from :mod:`plan_tables`) build the tables.
@@ -44,7 +50,7 @@ import numpy as np
 
 from pregrasp_cli import assets
 from pregrasp_cli.errors import InputError
-from pregrasp_cli.model import Category, JointState, Pose, Scene
+from pregrasp_cli.model import JointState, Pose, Scene
 from pregrasp_cli.phases.adapt import AdaptConfig, adapt_plan
 from pregrasp_cli.phases.classify import classify, classify_plan
 from pregrasp_cli.phases.context import envelope_sections, make_trial, open_world, trial_from_plan
@@ -54,14 +60,16 @@ from pregrasp_cli.phases.plan_batch import default_workers, run_batch
 from pregrasp_cli.phases.plan_tables import experiment_table, summarise, table_csv
 from pregrasp_cli.phases.poses import select_pose
 from pregrasp_cli.phases.slide import choose_manipulation, finish_slide_plan, slide, slide_plan
-from pregrasp_cli.phases.trajectory import home_configuration, plan_approach, plan_lift, plan_segment
+from pregrasp_cli.phases.trajectory import plan_trajectory
 from pregrasp_cli.planio import advance, new_plan
+from pregrasp_cli.store import SINGLE_CLASS, SingleClassStore
 from pregrasp_cli.sim import silence_stdout
 
-SINGLE_CLASS = "single_class"
 #: The forced misclassification of A10 / Table 5: O0 <-> O1 and O2 <-> O3.
 SWAP = {"flat": "light_box", "light_box": "flat", "heavy_box": "cylinder", "cylinder": "heavy_box"}
 MODES = ("pregrasp", "direct", "direct_context")
+#: Qm (m) a performed slide that missed F must gain over the object's start for a restart from where it left it
+RESTART_QM_GAIN = 0.01
 
 
 @dataclass(frozen=True)
@@ -77,6 +85,7 @@ class PlanConfig:
     segment_time: float = 5.0  # safety cap per RRT-Connect segment (iterations bound it first)
     preshape_order: str = "rank"  # "rank" (Qp, attempt 0 = the pipeline) or "random" (single-class)
     single_class: bool = False
+    max_restarts: int = 1  # restarts from the best slide by Qm (A4 step 3)
     direct_time_cap: float = DIRECT_TIME_CAP  # per grasp type, the direct baseline
 
     def __post_init__(self) -> None:
@@ -84,6 +93,8 @@ class PlanConfig:
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 1):
                 raise InputError(f"must be an integer >= 1, got {v!r}", field=f"--{name.replace('_', '-')}")
+        if not (isinstance(self.max_restarts, int) and self.max_restarts >= 0):
+            raise InputError(f"must be an integer >= 0, got {self.max_restarts!r}", field="--max-restarts")
         if self.budget is not None and not self.budget > 0:
             raise InputError(f"must be > 0, got {self.budget}", field="--budget")
         if self.preshape_order not in ("rank", "random"):
@@ -102,107 +113,8 @@ def trial_seed(seed: int, name: str, pose_index: int | None, *purpose) -> int:
 
 
 # ---------------------------------------------------------------------------------------------
-# single-class ablation (Table 4): every preshape of every category in one class
-# ---------------------------------------------------------------------------------------------
-
-
-class SingleClassStore:
-    """A read-only view of a TemplateStore with one more category, :data:`SINGLE_CLASS`, holding
-    every preshape and manipulation of every category (the other categories are unchanged)."""
-
-    def __init__(self, store):
-        self._store = store
-        cats = store.categories()
-        pre = list(dict.fromkeys(n for c in cats for n in c.preshapes))
-        man = list(dict.fromkeys(n for c in cats for n in c.manipulations))
-        self._category = Category(name=SINGLE_CLASS, description="every example in one class (Table 4 ablation)",
-                                  preshapes=tuple(pre), manipulations=tuple(man))
-
-    def __getattr__(self, name):
-        return getattr(self._store, name)
-
-    def category(self, name: str) -> Category:
-        return self._category if name == SINGLE_CLASS else self._store.category(name)
-
-    def categories(self):
-        return [*self._store.categories(), self._category]
-
-    def preshapes(self, category: str):
-        return [self._store.get("preshape", n) for n in self.category(category).preshapes]
-
-    def manipulations(self, category: str):
-        return [self._store.get("manipulation", n) for n in self.category(category).manipulations]
-
-
-# ---------------------------------------------------------------------------------------------
 # one trial
 # ---------------------------------------------------------------------------------------------
-
-
-def plan_trajectory(world, trial, slide_section: dict, grasp_section: dict, *, seed: int,
-                    segment_time: float = 5.0) -> tuple[dict[str, Any], bool, str]:
-    """The ``trajectory`` section: home -> slide start, slide end -> grasp, grasp -> lift.
-
-    Without a slide (object already in F, or the direct baseline): home -> grasp, grasp -> lift.
-    ``world`` is a kinematic World of the trial; it is reset here. Returns (section, success, reason).
-    """
-    obj = trial.obj
-    world.reset_simulation()
-    pose0 = Pose.from_dict(slide_section["object_pose_initial"]) if slide_section else trial.pose_initial
-    body = world.add_object(obj.mesh, obj.mass, pose0, name=obj.name, friction=obj.spec.friction, visual=False)
-    home = home_configuration(world)
-    grasp_q = JointState.from_dict(grasp_section["joints"], where="grasp.joints")
-    wps = (slide_section or {}).get("waypoints") or []
-    segments = []
-    with silence_stdout():
-        world.set_joints(home)
-        if wps:
-            first = JointState.from_dict(wps[0]["joints"], where="slide.waypoints[0].joints")
-            last = JointState.from_dict(wps[-1]["joints"], where="slide.waypoints[-1].joints")
-            segments.append(plan_segment(world, home, first, seed=seed, name="home->slide", object_body=body,
-                                         max_time=segment_time))
-            segments.append(_slide_segment(world, wps))
-            world.set_object_pose(body, Pose.from_dict(slide_section["object_pose_final"]))
-            world.set_joints(last)
-            segments += _to_grasp(world, last, grasp_section, grasp_q, seed, "slide", body, segment_time)
-        else:
-            segments += _to_grasp(world, home, grasp_section, grasp_q, seed, "home", body, segment_time)
-        world.set_object_pose(body, Pose.from_dict(grasp_section["object_pose"]))
-        world.set_joints(grasp_q)
-        away = float((grasp_section.get("lift_test") or {}).get("lift_away", 0.0))
-        segments.append(plan_lift(world, grasp_q, seed=seed, object_body=body, away=away))
-    out = [s if isinstance(s, dict) else s.to_dict() for s in segments]
-    section = {"segments": out, "home": home.to_dict(), "resolution": 0.05}
-    bad = next((s for s in out if not s["success"]), None)
-    if bad is None:
-        return section, True, ""
-    return section, False, f"trajectory {bad['name']}: {bad['reason']}"
-
-
-def _to_grasp(world, start, grasp_section, grasp_q, seed, label, body, segment_time) -> list:
-    """Segments from ``start`` to the grasp: a path to the grasp's pregrasp configuration and the
-    approach from there (:func:`plan_approach`), or one path straight to the grasp when the plan has no
-    pregrasp or either of those fails."""
-    if grasp_section.get("pregrasp_joints"):
-        pre = JointState.from_dict(grasp_section["pregrasp_joints"], where="grasp.pregrasp_joints")
-        approach = plan_approach(world, pre, grasp_q, seed=seed, object_body=body)
-        if approach.success:
-            path = plan_segment(world, start, pre, seed=seed, name=f"{label}->pregrasp", object_body=body,
-                                max_time=segment_time)
-            if path.success:
-                return [path, approach]
-    return [plan_segment(world, start, grasp_q, seed=seed, name=f"{label}->grasp", object_body=body,
-                         max_time=segment_time)]
-
-
-def _slide_segment(world, wps: list[dict]) -> dict[str, Any]:
-    """The slide itself as a segment (its verified waypoints), so that ``segments`` run home to lift."""
-    states = [JointState.from_dict(w["joints"]) for w in wps]
-    q = np.array([[s.as_map()[n] for n in world.arm_joint_names] for s in states])
-    step = float(np.max(np.abs(np.diff(q, axis=0)))) if len(q) > 1 else 0.0
-    return {"name": "slide", "success": True, "reason": "", "waypoints": [s.to_dict() for s in states],
-            "planner": {"algorithm": "slide (verified Cartesian path, slide phase)", "max_joint_step": step,
-                        "success": True, "reason": ""}}
 
 
 def _usable(adapt: dict) -> list[dict]:
@@ -265,30 +177,74 @@ def plan_trial(trial, classifier, store, config: PlanConfig | None = None, *, fo
         report(advance(adapted, "plan"))
         trial = trial_from_plan(adapted, source)
         if not _usable(adapted["adapt"]):
-            return _finish(adapted, [], [], None, config, t_start, reason=f"adapt: {adapted['result']['reason']}")
+            return _finish(_Run(first=adapted), config, t_start, reason=f"adapt: {adapted['result']['reason']}")
         return _attempts(adapted, trial, store, category, config, world, physics, t_start, report, source)
     finally:
         world.close()
         physics.close()
 
 
+@dataclass
+class _Run:
+    """What the attempts of one trial accumulate, across restarts (A4 step 3)."""
+
+    first: dict  # the first adapt plan (its classify/adapt timings, the object's initial pose)
+    attempts: list[dict] = field(default_factory=list)
+    fallbacks: list[dict] = field(default_factory=list)
+    plans: list[dict] = field(default_factory=list)  # the furthest plan of every attempt
+    restarts: list[dict] = field(default_factory=list)  # {"attempt", "object_pose", "slide", "adapt_seconds"}
+    grasp_memo: dict[tuple, dict] = field(default_factory=dict)
+
+
+def _restartable(s_plan: dict) -> bool:
+    """Whether a slide that missed F left the object where a restart can begin (module docstring)."""
+    s = s_plan["slide"]
+    if s_plan["result"]["success"] or s.get("already_in_region") or not s.get("waypoints"):
+        return False
+    performed = next((t for t in s.get("trials", []) if t.get("index") == s.get("performed_trial")), {})
+    return bool(performed.get("upright")) and float(s["qm"]) >= float(s.get("qm_initial", np.inf)) + RESTART_QM_GAIN
+
+
 def _attempts(adapted, trial, store, category, config, world, physics, t_start, report, source):
-    attempts: list[dict] = []
-    fallbacks: list[dict] = []
-    plans: list[dict] = []  # the furthest plan of every attempt
+    run = _Run(first=adapted)
+    while True:
+        again = _pass(adapted, trial, store, category, config, world, physics, t_start, report, source, run)
+        if again is None:
+            break
+        # A4 step 3: the best slide by Qm was performed; adapt again with the object where it left it
+        s = again["slide"]
+        t0 = time.perf_counter()
+        run.fallbacks.append({"kind": "restart", "attempt": len(run.attempts), "because": run.attempts[-1]["reason"]})
+        restart = {"attempt": run.attempts[-1]["index"], "object_pose": s["object_pose_final"], "slide": s}
+        run.restarts.append(restart)
+        base = json_copy(adapted)
+        base["object"].update(pose_initial=s["object_pose_final"], pose_index=None)
+        adapted = adapt_plan(base, source, store, world=world, config=config.adapt)
+        restart["adapt_seconds"] = time.perf_counter() - t0
+        trial = trial_from_plan(adapted, source)
+        if not _usable(adapted["adapt"]):
+            restart["reason"] = f"adapt at the new pose: {adapted['result']['reason']}"
+            break
+    return _finish(run, config, t_start)
+
+
+def _pass(adapted, trial, store, category, config, world, physics, t_start, report, source, run: _Run):
+    """The attempts from one adaptation, in the fallback order of the module docstring; returns the slide
+    plan to restart from when one is due, else None."""
+    r = len(run.restarts)
     done: set[tuple[int, str, int]] = set()
     slide_ok: set[tuple[int, str]] = set()
-    grasp_memo: dict[tuple, dict] = {}
-    name, idx = trial.obj.name, trial.pose_index
+    name, idx = trial.obj.name, trial.pose_index if r == 0 else run.first["object"].get("pose_index")
     queue: list[tuple[str, int, Any, int]] = []
     if config.preshape_order == "rank":
         queue.append(("initial", -1, None, 0))
     fit = fit_memo(world, store, trial.obj.mesh, trial.pose_initial)
-    for k, m in _combos(adapted, store, category, config, trial_seed(trial.seed, name, idx, "preshape-order"),
-                        lambda m, p: fit(m, p)[0]):
+    order_seed = trial_seed(trial.seed, name, idx, "preshape-order", *([r] if r else []))
+    for k, m in _combos(adapted, store, category, config, order_seed, lambda m, p: fit(m, p)[0]):
         for t in range(config.max_targets):
             queue.append(("", k, m, t))
     previous = None
+    attempts = run.attempts
     for kind, k, manip, t in queue:
         if attempts and attempts[-1]["success"]:
             break
@@ -296,29 +252,31 @@ def _attempts(adapted, trial, store, category, config, world, physics, t_start, 
             if (k, manip.name, t) in done or (t > 0 and (k, manip.name) not in slide_ok):
                 continue
         if config.budget is not None and time.perf_counter() - t_start > config.budget and attempts:
-            fallbacks.append({"kind": "budget", "attempt": len(attempts),
-                              "because": f"planning budget of {config.budget:g} s used up"})
-            break
+            run.fallbacks.append({"kind": "budget", "attempt": len(attempts),
+                                  "because": f"planning budget of {config.budget:g} s used up"})
+            return None
         if kind != "initial":
             kind = ("another_target" if previous is not None and previous[:2] == (k, manip.name) else
                     "another_manipulation" if previous is not None and previous[0] == k else "next_preshape")
-            if not attempts:
-                kind = "initial"
+        if previous is None:
+            kind = "initial" if r == 0 else "restart"
         t0 = time.perf_counter()
-        if kind == "initial" and k < 0:
+        if k < 0:
             s_plan = slide_plan(adapted, world, physics, store, source=source)
             k, manip = s_plan["slide"]["candidate"], store.get("manipulation", s_plan["slide"]["manipulation"])
             done.update((j, manip.name, 0) for j in range(k + 1))
             seed = trial.seed
         else:
             seed = trial.seed if t == 0 else trial_seed(trial.seed, name, idx, "target", k, manip.name, t)
+            if r:
+                seed = trial_seed(trial.seed, name, idx, "restart", r, k, manip.name, t)
             s_plan = _slide_attempt(adapted, k, manip, seed, world, physics, trial)
             done.add((k, manip.name, t))
-        if attempts:
-            fallbacks.append({"kind": kind, "attempt": len(attempts), "because": attempts[-1]["reason"]})
-        rec = {"index": len(attempts), "kind": kind, "candidate": k, "preshape": _usable(adapted["adapt"])[k]["preshape"],
-               "manipulation": manip.name, "target": t, "seed": seed, "grasp": None, "trajectory": None,
-               "timings": {"slide": s_plan["timings"]["slide"]}}
+        if attempts and kind != "restart":
+            run.fallbacks.append({"kind": kind, "attempt": len(attempts), "because": attempts[-1]["reason"]})
+        rec = {"index": len(attempts), "kind": kind, "restart": r, "candidate": k,
+               "preshape": _usable(adapted["adapt"])[k]["preshape"], "manipulation": manip.name, "target": t,
+               "seed": seed, "grasp": None, "trajectory": None, "timings": {"slide": s_plan["timings"]["slide"]}}
         s = s_plan["slide"]
         rec["slide"] = {"success": s_plan["result"]["success"], "reason": s["reason"],
                         "already_in_region": bool(s.get("already_in_region")), "in_final_region": s["in_final_region"]}
@@ -326,28 +284,7 @@ def _attempts(adapted, trial, store, category, config, world, physics, t_start, 
         if s_plan["result"]["success"]:
             if not s.get("already_in_region"):
                 slide_ok.add((k, manip.name))
-            key = (rec["preshape"], tuple(np.round(np.asarray(Pose.from_dict(s["object_pose_final"]).position), 4)),
-                   bool(s.get("already_in_region")))
-            if key in grasp_memo and s.get("already_in_region"):
-                g_plan = _reuse_grasp(s_plan, grasp_memo[key])
-                rec["grasp_reused_from"] = grasp_memo[key]["attempt"]
-            else:
-                options = {} if config.grasp_max_level is None else {"max_level": config.grasp_max_level}
-                g_plan = grasp_plan(s_plan, source, world, store, trial, **options)
-                grasp_memo[key] = {"attempt": rec["index"], "grasp": g_plan["grasp"], "seconds": g_plan["timings"]["grasp"]}
-            g = g_plan["grasp"]
-            rec["timings"]["grasp"] = g_plan["timings"]["grasp"] if "grasp_reused_from" not in rec else 0.0
-            rec["grasp"] = {"success": g_plan["result"]["success"], "reason": g["reason"], "grasp_type": g.get("grasp_type")}
-            best_plan = g_plan
-            if g_plan["result"]["success"]:
-                t1 = time.perf_counter()
-                section, ok, why = plan_trajectory(world, trial, s, g, seed=seed, segment_time=config.segment_time)
-                rec["timings"]["trajectory"] = time.perf_counter() - t1
-                rec["trajectory"] = {"success": ok, "reason": why}
-                best_plan = advance(g_plan, "grasp")
-                best_plan["trajectory"] = section
-                if not ok:
-                    best_plan["result"] = {"success": False, "reason": why}
+            best_plan = _grasp_attempt(s_plan, rec, seed, world, store, trial, config, source, run)
         rec["success"] = bool(best_plan["result"]["success"])
         rec["reason"] = best_plan["result"]["reason"] if not rec["success"] else ""
         if not rec["success"]:
@@ -356,10 +293,42 @@ def _attempts(adapted, trial, store, category, config, world, physics, t_start, 
         rec["sections_sha256"] = {"slide": section_digest(s), "grasp": section_digest(best_plan.get("grasp"))}
         rec["timings"]["total"] = time.perf_counter() - t0
         attempts.append(rec)
-        plans.append(best_plan)
+        run.plans.append(best_plan)
         previous = (k, manip.name)
-        report(_finish(adapted, attempts, fallbacks, plans, config, t_start, partial=True))
-    return _finish(adapted, attempts, fallbacks, plans, config, t_start)
+        report(_finish(run, config, t_start, partial=True))
+        if r < config.max_restarts and _restartable(s_plan):
+            return s_plan
+    return None
+
+
+def _grasp_attempt(s_plan, rec, seed, world, store, trial, config, source, run: _Run) -> dict:
+    """The grasp (reused when the object lies unmoved where an earlier attempt grasped it) and, for a
+    grasp that holds, the arm trajectory; fills ``rec``; returns the furthest plan."""
+    s = s_plan["slide"]
+    key = (rec["preshape"], tuple(np.round(np.asarray(Pose.from_dict(s["object_pose_final"]).position), 4)),
+           bool(s.get("already_in_region")))
+    if key in run.grasp_memo and s.get("already_in_region"):
+        g_plan = _reuse_grasp(s_plan, run.grasp_memo[key])
+        rec["grasp_reused_from"] = run.grasp_memo[key]["attempt"]
+    else:
+        options = {} if config.grasp_max_level is None else {"max_level": config.grasp_max_level}
+        g_plan = grasp_plan(s_plan, source, world, store, trial, **options)
+        run.grasp_memo[key] = {"attempt": rec["index"], "grasp": g_plan["grasp"], "seconds": g_plan["timings"]["grasp"]}
+    g = g_plan["grasp"]
+    rec["timings"]["grasp"] = g_plan["timings"]["grasp"] if "grasp_reused_from" not in rec else 0.0
+    rec["grasp"] = {"success": g_plan["result"]["success"], "reason": g["reason"], "grasp_type": g.get("grasp_type")}
+    if not g_plan["result"]["success"]:
+        return g_plan
+    t1 = time.perf_counter()
+    section, ok, why = plan_trajectory(world, trial, s, g, seed=seed, segment_time=config.segment_time,
+                                       restart_slides=tuple(x["slide"] for x in run.restarts))
+    rec["timings"]["trajectory"] = time.perf_counter() - t1
+    rec["trajectory"] = {"success": ok, "reason": why}
+    out = advance(g_plan, "grasp")
+    out["trajectory"] = section
+    if not ok:
+        out["result"] = {"success": False, "reason": why}
+    return out
 
 
 VOLATILE = ("seconds", "time", "timings")
@@ -396,15 +365,24 @@ def _stage(plan: dict) -> int:
     return 3 if "trajectory" in plan else 2 if "grasp" in plan else 1
 
 
-def _finish(adapted, attempts, fallbacks, plans, config, t_start, *, reason: str | None = None,
-            partial: bool = False) -> dict[str, Any]:
-    """The ``plan`` plan: the chosen attempt's sections, every attempt and fallback, summed timings."""
+def _finish(run: _Run, config, t_start, *, reason: str | None = None, partial: bool = False) -> dict[str, Any]:
+    """The ``plan`` plan: the chosen attempt's sections, every attempt, fallback and restart, summed timings.
+
+    After a restart the chosen sections start from the restarted pose; ``object.pose_initial`` stays
+    the trial's, and ``plan.restarts`` holds the slides performed before (every one the chosen
+    attempt's path went through), so that the plan replays from the initial pose."""
+    attempts, fallbacks, plans, first = run.attempts, run.fallbacks, run.plans, run.first
     chosen = None
     if plans:
         ok = [i for i, a in enumerate(attempts) if a["success"]]
         chosen = ok[0] if ok else max(range(len(plans)), key=lambda i: (_stage(plans[i]), -i))
-    out = advance(plans[chosen] if chosen is not None else adapted, "plan")
-    timings = {k: adapted["timings"][k] for k in ("classify", "adapt") if k in adapted["timings"]}
+    out = advance(plans[chosen] if chosen is not None else first, "plan")
+    restarts = run.restarts[: attempts[chosen]["restart"]] if chosen is not None else []
+    out["object"] = {**out["object"], **{k: first["object"][k] for k in ("pose_initial", "pose_index")
+                                         if k in first["object"]}}
+    timings = {k: first["timings"][k] for k in ("classify", "adapt") if k in first["timings"]}
+    if run.restarts and "adapt" in timings:
+        timings["adapt"] += float(sum(x.get("adapt_seconds", 0.0) for x in run.restarts))
     for phase in ("slide", "grasp", "trajectory"):
         vals = [a["timings"][phase] for a in attempts if phase in a["timings"]]
         if vals:
@@ -413,6 +391,7 @@ def _finish(adapted, attempts, fallbacks, plans, config, t_start, *, reason: str
     success = chosen is not None and attempts[chosen]["success"]
     slide_sec = out.get("slide") or {}
     info = {"mode": "pregrasp", "attempts": attempts, "fallbacks": fallbacks, "chosen_attempt": chosen,
+            "restarts": [{k: v for k, v in x.items() if k != "adapt_seconds"} for x in restarts],
             "grasped_without_slide": bool(success and slide_sec.get("already_in_region")),
             "config": config.to_dict(), "complete": not partial, "timed_out": False,
             "phases_run": [p for p in ("classify", "adapt", "slide", "grasp", "trajectory") if p in out]}
@@ -422,12 +401,16 @@ def _finish(adapted, attempts, fallbacks, plans, config, t_start, *, reason: str
         why = f"grasp {a['grasp']['grasp_type']} (force closure, lift passed)"
         why += "; object already in F, grasped without sliding" if info["grasped_without_slide"] else \
             f"; slid into F by {a['manipulation']}"
+        if restarts:
+            why += f"; after {len(restarts)} restart(s) from the best slide by Qm"
         if fallbacks:
             why += f"; after {len(fallbacks)} fallback(s): {', '.join(f['kind'] for f in fallbacks)}"
         out["result"] = {"success": True, "reason": why}
     else:
         if reason is None:
             last = attempts[-1]["reason"] if attempts else "no attempt"
+            if run.restarts and run.restarts[-1].get("reason"):
+                last = run.restarts[-1]["reason"]
             reason = f"no stable grasp found in {len(attempts)} attempt(s) ({len(fallbacks)} fallback(s)); last: {last}"
         out["result"] = {"success": False, "reason": reason}
     return out

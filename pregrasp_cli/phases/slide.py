@@ -280,6 +280,7 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
     section.update(waypoints=extra["waypoints"], object_pose_final=rec["object_pose_final"],
                    in_final_region=rec["in_final_region"], contact_fraction=rec["contact_fraction"],
                    max_joint_step=rec["max_joint_step"], qm=rec["qm"], already_in_region=False,
+                   qm_initial=sr.pose_checks(extra["final_region"], T0, mesh)["qm"],  # Qm of the start, same F
                    performed_trial=rec["index"], target=rec["target"], success=rec["success"],
                    reason=rec["reason"] if rec["success"] else
                    f"no trial reached F; performed the best by Qm (trial {rec['index']}: {rec['reason']})")

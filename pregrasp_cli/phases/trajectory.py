@@ -42,7 +42,7 @@ import numpy as np
 from pregrasp_cli import constants, motion
 from pregrasp_cli.errors import InputError
 from pregrasp_cli.geometry import outward
-from pregrasp_cli.model import JointState
+from pregrasp_cli.model import JointState, Pose
 from pregrasp_cli.sim import silence_stdout
 
 RESOLUTION = motion.RESOLUTION  # rad
@@ -349,3 +349,93 @@ def _lift_ik(world, link: str, T0: np.ndarray, arm: list[str], sparse: list[np.n
 
 __all__ = ["DEFAULT_HOME_ARM", "TrajectorySegment", "home_configuration", "plan_approach", "plan_lift",
            "plan_segment"]
+
+
+# ---------------------------------------------------------------------------------------------
+# the trajectory section of a plan
+# ---------------------------------------------------------------------------------------------
+
+
+def plan_trajectory(world, trial, slide_section: dict, grasp_section: dict, *, seed: int,
+                    segment_time: float = 5.0, restart_slides: tuple[dict, ...] = ()) -> tuple[dict[str, Any], bool, str]:
+    """The ``trajectory`` section: home -> slide start, the slide, slide end -> grasp, grasp -> lift.
+
+    Without a slide (object already in F, or the direct baseline): home -> grasp, grasp -> lift.
+    ``restart_slides`` are the slides performed before ``slide_section`` when a plan restarted from
+    the object's pose after a slide that missed F (method.md A4 step 3), first to last: each gets a
+    path to its start and its own verified waypoints, named ``restart-slide-<i>``.
+
+    Every segment but the pushes and the lift records ``object_pose``: where the object rests while
+    the arm moves, so that a reader can check the segment against the object from the file alone.
+    ``world`` is a kinematic World of the trial; it is reset here. Returns (section, success, reason).
+    """
+    obj = trial.obj
+    world.reset_simulation()
+    slides = [s for s in (*restart_slides, slide_section) if s and s.get("waypoints")]
+    pose0 = Pose.from_dict(slides[0]["object_pose_initial"]) if slides else \
+        Pose.from_dict(slide_section["object_pose_initial"]) if slide_section else trial.pose_initial
+    body = world.add_object(obj.mesh, obj.mass, pose0, name=obj.name, friction=obj.spec.friction, visual=False)
+    home = home_configuration(world)
+    grasp_q = JointState.from_dict(grasp_section["joints"], where="grasp.joints")
+    segments: list = []
+    resting = pose0.to_dict()  # where the object lies while the arm moves between pushes
+
+    def add(segs, pose):
+        for seg in segs:
+            seg = seg if isinstance(seg, dict) else seg.to_dict()
+            if pose is not None:
+                seg["object_pose"] = pose
+            segments.append(seg)
+
+    with silence_stdout():
+        world.set_joints(home)
+        q, label = home, "home"
+        for i, s in enumerate(slides):
+            name = "slide" if s is slides[-1] and s is slide_section else f"restart-slide-{i}"
+            first = JointState.from_dict(s["waypoints"][0]["joints"], where=f"{name}.waypoints[0].joints")
+            last = JointState.from_dict(s["waypoints"][-1]["joints"], where=f"{name}.waypoints[-1].joints")
+            world.set_object_pose(body, Pose.from_dict(s["object_pose_initial"]))
+            resting = s["object_pose_initial"]
+            add([plan_segment(world, q, first, seed=seed, name=f"{label}->{name}", object_body=body,
+                              max_time=segment_time)], resting)
+            add([_slide_segment(world, s["waypoints"], name)], None)
+            resting = s["object_pose_final"]
+            world.set_object_pose(body, Pose.from_dict(resting))
+            world.set_joints(last)
+            q, label = last, name
+        add(_to_grasp(world, q, grasp_section, grasp_q, seed, label, body, segment_time), resting)
+        world.set_object_pose(body, Pose.from_dict(grasp_section["object_pose"]))
+        world.set_joints(grasp_q)
+        away = float((grasp_section.get("lift_test") or {}).get("lift_away", 0.0))
+        add([plan_lift(world, grasp_q, seed=seed, object_body=body, away=away)], None)
+    section = {"segments": segments, "home": home.to_dict(), "resolution": RESOLUTION}
+    bad = next((s for s in segments if not s["success"]), None)
+    if bad is None:
+        return section, True, ""
+    return section, False, f"trajectory {bad['name']}: {bad['reason']}"
+
+
+def _to_grasp(world, start, grasp_section, grasp_q, seed, label, body, segment_time) -> list:
+    """Segments from ``start`` to the grasp: a path to the grasp's pregrasp configuration and the
+    approach from there (:func:`plan_approach`), or one path straight to the grasp when the plan has no
+    pregrasp or either of those fails."""
+    if grasp_section.get("pregrasp_joints"):
+        pre = JointState.from_dict(grasp_section["pregrasp_joints"], where="grasp.pregrasp_joints")
+        approach = plan_approach(world, pre, grasp_q, seed=seed, object_body=body)
+        if approach.success:
+            path = plan_segment(world, start, pre, seed=seed, name=f"{label}->pregrasp", object_body=body,
+                                max_time=segment_time)
+            if path.success:
+                return [path, approach]
+    return [plan_segment(world, start, grasp_q, seed=seed, name=f"{label}->grasp", object_body=body,
+                         max_time=segment_time)]
+
+
+def _slide_segment(world, wps: list[dict], name: str = "slide") -> dict[str, Any]:
+    """A push as a segment (its verified waypoints), so that ``segments`` run home to lift."""
+    states = [JointState.from_dict(w["joints"]) for w in wps]
+    q = np.array([[s.as_map()[n] for n in world.arm_joint_names] for s in states])
+    step = float(np.max(np.abs(np.diff(q, axis=0)))) if len(q) > 1 else 0.0
+    return {"name": name, "success": True, "reason": "", "waypoints": [s.to_dict() for s in states],
+            "planner": {"algorithm": "slide (verified Cartesian path, slide phase)", "max_joint_step": step,
+                        "success": True, "reason": ""}}

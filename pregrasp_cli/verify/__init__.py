@@ -23,6 +23,8 @@ the tolerance it was held to:
     slide commands the poses as recorded, each push on a reset client); the replayed final pose
     (own code) must have its mesh centroid inside F, stand upright within 10 deg and meet F's
     overhang bound, and a recorded final pose claimed in F must lie ``slide.in_region_margin`` inside it.
+    A plan that restarted replays the pushes of ``plan.restarts`` first, from ``object.pose_initial``
+    (each within the same tolerances), and its slide must start where they left the object.
 ``grasp.contacts_on_surface``
     every contact, taken into the object frame at ``grasp.object_pose``, within
     :data:`SURFACE_TOLERANCE` of the mesh surface (trimesh, ``geometry.project_to_surface``); and

@@ -57,10 +57,13 @@ def check_trajectory_limits(ctx: _Ctx, world) -> Check:
                  "World.joint_limits per waypoint", detail)
 
 
-def _object_rule(name: str) -> str:
-    """Where the object is during a segment: ``lift`` held by the palm; ``slide`` (the push itself,
-    checked by the physics replay) ignored; ``home``/``pre-slide`` at pose_initial; else at the grasp pose."""
+def _object_rule(name: str, recorded: bool = False) -> str:
+    """Where the object is during a segment: ``lift`` held by the palm; a push (``slide``,
+    ``restart-slide-<i>``: checked by the physics replay) ignored; a segment that records its
+    ``object_pose`` there; else by name, ``home``/``pre-slide`` at pose_initial, the rest at the grasp pose."""
     n = name.lower()
+    if recorded:
+        return "recorded"
     if "lift" in n:
         return "attached"
     if "slide" in n and "->" not in n:
@@ -80,13 +83,17 @@ def check_trajectory_collision(ctx: _Ctx, world) -> Check:
     body = world.add_object(obj.mesh, obj.spec.mass, T_init, name=obj.name, visual=False)
     checked, colliding, first, max_step = 0, 0, None, 0.0
     rules = {}
-    for name, q, names in segs:
+    raw = plan["trajectory"].get("segments") or []
+    for i, (name, q, names) in enumerate(segs):
         if not len(q):
             continue
-        rule = rules[name] = _object_rule(name)
+        at = raw[i].get("object_pose") if isinstance(raw[i], dict) else None
+        rule = rules[name] = _object_rule(name, at is not None)
         moving = [j for j in range(len(names)) if np.ptp(q[:, j]) > 1e-12] or list(range(len(names)))
         world.set_joints(dict(zip(names, q[0])), couple=False)
-        world.set_object_pose(body, T_final if rule in ("final", "attached") else T_init)
+        T_rest = _pose(at, f"trajectory.segments[{i}].object_pose", ctx.source) if at is not None else None
+        world.set_object_pose(body, T_rest if T_rest is not None else
+                              T_final if rule in ("final", "attached") else T_init)
         mnames = [names[j] for j in moving]
         kw: dict[str, Any] = {"body_tol": {body: OBJECT_TOLERANCE}}
         if rule == "attached":
@@ -133,28 +140,15 @@ def _describe(world, body: int, rule: str) -> str:
 # -- slide ------------------------------------------------------------------------------------
 
 
-def check_slide_replay(ctx: _Ctx) -> Check:
-    """Replay the recorded push on a fresh World; compare object poses along the way and at the end."""
+def _replay_push(ctx: _Ctx, s: dict, T0: np.ndarray, where: str) -> tuple[dict, list[tuple[float, float]]]:
+    """Replay one recorded push from ``T0``; returns the simulation and the pose error per waypoint."""
     from pregrasp_cli.phases import slide_physics as sp
 
-    s, src = ctx.plan["slide"], ctx.source
-    T_final_rec = _pose(s["object_pose_final"], "slide.object_pose_final", src)
-    T0 = _pose(s.get("object_pose_initial") or ctx.plan["object"]["pose_initial"], "slide.object_pose_initial", src)
-    wps = s.get("waypoints") or []
-    tol = {"position": POSITION_TOLERANCE, "angle_deg": math.degrees(ANGLE_TOLERANCE)}
-    if not wps:
-        if not s.get("already_in_region"):
-            ctx.extra["T_slide_final"] = T_final_rec
-            return _skip("slide.replay", "no push recorded (the slide phase found no verified path)")
-        d, a = _pose_error(T0, T_final_rec)
-        ctx.extra["T_slide_final"] = T0
-        ok = d <= POSITION_TOLERANCE and a <= ANGLE_TOLERANCE
-        return Check("slide.replay", PASS if ok else FAIL, {"final_position_error": d, "final_angle_error_deg":
-                     math.degrees(a)}, tol, "no push (already in F): final pose == initial pose")
-    palm = [_pose(w["hand_pose_commanded"], f"slide.waypoints[{k}].hand_pose_commanded", src)
+    src, wps = ctx.source, s["waypoints"]
+    palm = [_pose(w["hand_pose_commanded"], f"{where}.waypoints[{k}].hand_pose_commanded", src)
             for k, w in enumerate(wps)]
     times = [float(w["t"]) for w in wps]
-    j0 = JointState.from_dict(wps[0]["joints"], file=src, where="slide.waypoints[0].joints").as_map()
+    j0 = JointState.from_dict(wps[0]["joints"], file=src, where=f"{where}.waypoints[0].joints").as_map()
     press = np.asarray(s["press_direction"], float)
     gap = float(s.get("press_gap") or 0.0)  # the fingers' start distance, part of the commanded press depth
     backoff = float(s.get("press_backoff") or 0.0)  # how far back the hand starts (the fingers' penetration)
@@ -164,8 +158,66 @@ def check_slide_replay(ctx: _Ctx) -> Check:
         hand = {n: v for n, v in j0.items() if n not in arm}
         sim = sp.push(world, obj.mesh, obj.spec.mass, T0, palm, times, hand, press, friction=obj.spec.friction,
                       gap=gap, backoff=backoff)
-    errs = [_pose_error(T, _pose(w["object_pose"], f"slide.waypoints[{k}].object_pose", src))
+    errs = [_pose_error(T, _pose(w["object_pose"], f"{where}.waypoints[{k}].object_pose", src))
             for k, (T, w) in enumerate(zip(sim["object_poses"], wps))]
+    return sim, errs
+
+
+def _replay_restarts(ctx: _Ctx) -> tuple[np.ndarray | None, list[str], float, float]:
+    """Replay the pushes a restarted plan performed before its slide (``plan.restarts``), from
+    ``object.pose_initial``, each from where the last left the object; returns the pose they leave
+    it at (None without restarts), what broke, and the largest position and angle errors."""
+    restarts = (ctx.plan.get("plan") or {}).get("restarts") or []
+    if not restarts:
+        return None, [], 0.0, 0.0
+    T = pose_to_matrix(ctx.trial.pose_initial)
+    bad, worst_d, worst_a = [], 0.0, 0.0
+    for i, r in enumerate(restarts):
+        s, where = r["slide"], f"plan.restarts[{i}].slide"
+        T0 = _pose(s["object_pose_initial"], f"{where}.object_pose_initial", ctx.source)
+        d0, a0 = _pose_error(T, T0)
+        if d0 > POSITION_TOLERANCE or a0 > ANGLE_TOLERANCE:
+            bad.append(f"{where} starts {d0 * 1000:.1f} mm from where the object was")
+        sim, errs = _replay_push(ctx, s, T0, where)
+        d, a = _pose_error(sim["T_final"], _pose(s["object_pose_final"], f"{where}.object_pose_final", ctx.source))
+        worst_d = max(worst_d, d, *(e[0] for e in errs))
+        worst_a = max(worst_a, a, *(e[1] for e in errs))
+        if max(d, *(e[0] for e in errs)) > POSITION_TOLERANCE or max(a, *(e[1] for e in errs)) > ANGLE_TOLERANCE:
+            bad.append(f"{where} replays {d * 1000:.1f} mm / {math.degrees(a):.1f} deg from its recorded end")
+        T = sim["T_final"]
+    return T, bad, worst_d, worst_a
+
+
+def check_slide_replay(ctx: _Ctx) -> Check:
+    """Replay the recorded push on a fresh World; compare object poses along the way and at the end.
+
+    A restarted plan first replays the pushes of ``plan.restarts``; its slide must start where they
+    left the object."""
+    s, src = ctx.plan["slide"], ctx.source
+    T_final_rec = _pose(s["object_pose_final"], "slide.object_pose_final", src)
+    T0 = _pose(s.get("object_pose_initial") or ctx.plan["object"]["pose_initial"], "slide.object_pose_initial", src)
+    T_restart, bad, r_d, r_a = _replay_restarts(ctx)
+    if T_restart is not None:
+        d0, a0 = _pose_error(T_restart, T0)
+        if d0 > POSITION_TOLERANCE or a0 > ANGLE_TOLERANCE:
+            bad.append(f"slide starts {d0 * 1000:.1f} mm / {math.degrees(a0):.1f} deg from where the restarts "
+                       "left the object")
+    restarted = {"restarts": len((ctx.plan.get("plan") or {}).get("restarts") or []),
+                 "restart_position_error": r_d, "restart_angle_error_deg": math.degrees(r_a)} \
+        if T_restart is not None else {}
+    wps = s.get("waypoints") or []
+    tol = {"position": POSITION_TOLERANCE, "angle_deg": math.degrees(ANGLE_TOLERANCE)}
+    if not wps:
+        if not s.get("already_in_region"):
+            ctx.extra["T_slide_final"] = T_final_rec
+            return _skip("slide.replay", "no push recorded (the slide phase found no verified path)")
+        d, a = _pose_error(T0, T_final_rec)
+        ctx.extra["T_slide_final"] = T0
+        ok = d <= POSITION_TOLERANCE and a <= ANGLE_TOLERANCE and not bad
+        return Check("slide.replay", PASS if ok else FAIL, {"final_position_error": d, "final_angle_error_deg":
+                     math.degrees(a), **restarted}, tol, "no push (already in F): final pose == initial pose",
+                     "; ".join(bad))
+    sim, errs = _replay_push(ctx, s, T0, "slide")
     path_d = max(e[0] for e in errs)
     path_a = max(e[1] for e in errs)
     d, a = _pose_error(sim["T_final"], T_final_rec)
@@ -175,10 +227,11 @@ def check_slide_replay(ctx: _Ctx) -> Check:
     detail = "" if ok else (f"final pose {d * 1000:.1f} mm / {math.degrees(a):.1f} deg from the recorded one; "
                             f"worst waypoint {worst}: {errs[worst][0] * 1000:.1f} mm / "
                             f"{math.degrees(errs[worst][1]):.1f} deg")
-    return Check("slide.replay", PASS if ok else FAIL,
+    detail = "; ".join([detail] * bool(detail) + bad)
+    return Check("slide.replay", PASS if ok and not bad else FAIL,
                  {"final_position_error": d, "final_angle_error_deg": math.degrees(a), "path_position_error": path_d,
                   "path_angle_error_deg": math.degrees(path_a), "waypoints": len(wps),
-                  "contact_fraction": float(np.mean(sim["contact"]))},
+                  "contact_fraction": float(np.mean(sim["contact"])), **restarted},
                  tol, "slide_physics.push on a fresh World along the recorded commanded palm poses", detail)
 
 
