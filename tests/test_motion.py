@@ -15,7 +15,7 @@ from pregrasp_cli.constants import DEFAULT_SCENE
 from pregrasp_cli.hands import load_hand
 from pregrasp_cli.model import JointState
 from pregrasp_cli.phases.trajectory import (
-    RESOLUTION, TrajectorySegment, home_configuration, plan_lift, plan_segment,
+    RESOLUTION, TrajectorySegment, dense_check, home_configuration, plan_lift, plan_segment,
 )
 from pregrasp_cli.sim import World
 
@@ -165,6 +165,23 @@ def test_kuka_segment_around_an_obstacle_uses_the_tree_and_is_deterministic(worl
         check_segment(world, segs[0])
         assert segs[0].iterations > 0 and segs[0].smoothed_length <= segs[0].raw_length + 1e-9
         assert json.dumps(segs[0].to_dict(), sort_keys=True) == json.dumps(segs[1].to_dict(), sort_keys=True)
+    finally:
+        world.remove_body(pillar)
+
+
+def test_dense_check_finds_what_lies_between_free_waypoints(world):
+    """The straight line between two free configurations on either side of a pillar runs through it:
+    the dense check catches it at the first interval; the planner's own path around it passes."""
+    pillar = world.add_object(trimesh.creation.box((0.08, 0.08, 0.5)), 1.0, ((0.55, -0.05, 0.72 + 0.25), (0, 0, 0, 1)))
+    try:
+        a = palm_goal(world, (0.55, -0.30, 0.90))
+        b = palm_goal(world, (0.55, 0.20, 0.90))
+        full = [JointState.from_map(dict(world.get_joints().as_map(), **q.as_map())) for q in (a, b)]
+        before = world.get_joints()
+        assert dense_check(world, full) == 0
+        assert world.get_joints() == before
+        seg = plan_segment(world, a, b, seed=3, name="around", max_time=2.0)
+        assert seg.success and dense_check(world, seg.waypoints) is None
     finally:
         world.remove_body(pillar)
 

@@ -17,6 +17,11 @@ itself touches the object (within ``CONTACT_RADIUS`` rad, max-norm) the object m
 up to ``CONTACT_TOLERANCE``, so that the hand can leave or reach a contact. With ``attached`` the
 object moves with the palm link and the same allowance holds for it against the table.
 
+Every finished segment is re-checked by :func:`dense_check` at ``DENSE_RESOLUTION`` (0.01 rad), the
+way ``pregrasp verify`` interpolates and checks it: a path that passed at the planner's 0.05 rad but
+grazes deeper between its checks (two fingers, a fingertip and the table) is planned again on another
+random stream or fails, so that no plan claims a trajectory its verification rejects.
+
 Lift (a choice, as the issue allows): a straight Cartesian path of the palm, vertical or, where
 the lift test had to, rising while it moves ``lift_away`` from the base axis; solved by arm IK at
 1 cm steps (each seeded with the previous answer, orientation kept), interpolated to
@@ -49,6 +54,8 @@ RESOLUTION = motion.RESOLUTION  # rad
 CONTACT_RADIUS = 0.15  # rad (max-norm) around an end that touches the object
 CONTACT_TOLERANCE = 0.01  # m of penetration of the object allowed there
 TABLE_MARGIN = 0.5  # fraction of the penetration tolerance allowed against the table away from the ends
+DENSE_RESOLUTION = 0.01  # rad: a finished segment is re-checked this densely, as ``pregrasp verify`` checks it
+DENSE_RETRIES = 2  # more RRT-Connect runs (other random streams) for a segment that fails the dense check
 LIFT_HEIGHT = 0.10  # m
 LIFT_STEP = 0.01  # m between IK solutions of the lift
 LIFT_MAX_JUMP = 0.25  # rad: larger joint change between two lift IK solutions = a branch flip
@@ -179,7 +186,28 @@ def plan_segment(world, start: JointState, goal: JointState, *, seed: int, name:
     the module notes); with ``attached`` it is held by the palm from its current pose relative to
     the palm at ``start``. Never raises for an infeasible query: ``success`` is False with a
     reason. The World's joints and the object's pose are put back afterwards.
+
+    A path is kept only if it also passes :func:`dense_check` (the configurations between its
+    waypoints, as ``pregrasp verify`` interpolates them); else RRT-Connect runs again on another
+    random stream, at most ``DENSE_RETRIES`` times.
     """
+    t0 = time.perf_counter()
+    for retry in range(DENSE_RETRIES + 1):
+        seg = _plan_segment(world, start, goal, seed=seed, name=name, max_time=max_time, object_body=object_body,
+                            attached=attached, max_iterations=max_iterations, tol=tol, stream=retry)
+        if not seg.success:
+            return seg
+        bad = dense_check(world, seg.waypoints, object_body=object_body, attached=attached)
+        if bad is None:
+            return seg
+    return _failed(name, f"between waypoints {bad} and {bad + 1} a configuration collides at {DENSE_RESOLUTION} rad "
+                         f"({DENSE_RETRIES + 1} paths tried)", "rrt_connect", seed, t0)
+
+
+def _plan_segment(world, start: JointState, goal: JointState, *, seed: int, name: str, max_time: float,
+                  object_body: int | None, attached: bool, max_iterations: int, tol: float,
+                  stream: int = 0) -> TrajectorySegment:
+    """One RRT-Connect run of :func:`plan_segment` on random stream ``stream`` (0: the first)."""
     t0 = time.perf_counter()
     if attached and object_body is None:
         raise InputError("attached needs object_body", field="attached")
@@ -205,7 +233,8 @@ def plan_segment(world, start: JointState, goal: JointState, *, seed: int, name:
         validity = _Validity(world, names, object_body=object_body, attached=attached, tol=tol)
         validity.note_end(q_start)
         validity.note_end(q_goal)
-        result = motion.plan_path(q_start, q_goal, validity, limits[:, 0], limits[:, 1], rng=_rng(seed, name),
+        rng = _rng(seed, name if not stream else f"{name}#{stream}")
+        result = motion.plan_path(q_start, q_goal, validity, limits[:, 0], limits[:, 1], rng=rng,
                                   max_iterations=max_iterations, max_time=max_time)
     finally:
         world.set_joints(saved, couple=False)
@@ -216,6 +245,45 @@ def plan_segment(world, start: JointState, goal: JointState, *, seed: int, name:
     waypoints = _states(world, names, result.path, s_map, g_map)
     return TrajectorySegment(name, waypoints, True, "", result.iterations, result.raw_length, result.smoothed_length,
                              result.checks, time.perf_counter() - t0, "rrt_connect", int(seed))
+
+
+def dense_check(world, waypoints, *, object_body: int | None = None, attached: bool = False,
+                resolution: float = DENSE_RESOLUTION) -> int | None:
+    """Re-check a finished segment the way ``pregrasp verify`` does; the index of the first waypoint
+    whose interval to the next collides, or None.
+
+    Between consecutive waypoints (JointStates) the joints that move along the segment are
+    interpolated linearly at ``resolution`` rad (max-norm), and every configuration goes through
+    ``World.collision_fn``: the robot within ``MAX_PENETRATION`` of everything, the manipulated object
+    within ``CONTACT_TOLERANCE``; with ``attached`` the object held by the palm from waypoint 0, and the
+    table also within ``CONTACT_TOLERANCE`` of it. The World's joints are put back afterwards.
+    """
+    if len(waypoints) < 2:
+        return None
+    names = waypoints[0].names
+    q = np.array([w.positions for w in waypoints], dtype=float)
+    moving = [j for j in range(len(names)) if np.ptp(q[:, j]) > 1e-12] or list(range(len(names)))
+    saved = world.get_joints()
+    held_pose = world.object_pose(object_body) if attached else None
+    try:
+        world.set_joints(dict(zip(names, q[0])), couple=False)
+        kw: dict[str, Any] = {"body_tol": {object_body: CONTACT_TOLERANCE}} if object_body is not None else {}
+        if attached:
+            palm = world.hand.palm_link if world.hand is not None else world.flange
+            kw = {"attached": (object_body, palm),
+                  "body_tol": {object_body: CONTACT_TOLERANCE, world.table: CONTACT_TOLERANCE}}
+        collide = world.collision_fn([names[j] for j in moving], **kw)
+        qm = q[:, moving]
+        for k in range(1, len(qm)):
+            n = max(1, int(np.ceil(float(np.max(np.abs(qm[k] - qm[k - 1]))) / resolution - 1e-9)))
+            for i in range(1, n + 1):
+                if collide(qm[k - 1] + (qm[k] - qm[k - 1]) * (i / n)):
+                    return k - 1
+    finally:
+        world.set_joints(saved, couple=False)
+        if held_pose is not None:
+            world.set_object_pose(object_body, held_pose)
+    return None
 
 
 def plan_approach(world, pregrasp: JointState, grasp: JointState, *, seed: int, name: str = "pregrasp->grasp",
@@ -249,6 +317,9 @@ def plan_approach(world, pregrasp: JointState, grasp: JointState, *, seed: int, 
     finally:
         world.set_joints(saved, couple=False)
     waypoints = _states(world, names, dense, p_map, g_map)
+    if (bad := dense_check(world, waypoints, object_body=object_body)) is not None:
+        return _failed(name, f"between approach waypoints {bad} and {bad + 1} a configuration collides at "
+                             f"{DENSE_RESOLUTION} rad", "approach", seed, t0, checks)
     length = motion.path_length(dense)
     return TrajectorySegment(name, waypoints, True, "", 2, length, length, checks, time.perf_counter() - t0,
                              "approach", int(seed))
@@ -323,6 +394,9 @@ def plan_lift(world, grasp: JointState, *, seed: int, name: str = "grasp->lift",
     order = world.joint_names
     waypoints = tuple(JointState(order, tuple(float(dict(zip(arm, q), **hand_map)[n]) for n in order))
                       for q in dense)
+    if (bad := dense_check(world, waypoints, object_body=object_body, attached=object_body is not None)) is not None:
+        return _failed(name, f"between lift waypoints {bad} and {bad + 1} a configuration collides at "
+                             f"{DENSE_RESOLUTION} rad", "cartesian_lift", seed, t0, checks, n_steps)
     length = motion.path_length(dense)
     return TrajectorySegment(name, waypoints, True, "", n_steps, length, length, checks,
                              time.perf_counter() - t0, "cartesian_lift", int(seed))
