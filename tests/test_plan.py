@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import os
 import signal
@@ -402,3 +403,53 @@ def test_a_restarts_trajectory_runs_through_its_push_and_records_where_the_objec
     assert section["segments"][0]["object_pose"] == p0 and section["segments"][2]["object_pose"] == p1
     assert "object_pose" not in section["segments"][1] and "object_pose" not in section["segments"][3]
     assert _object_rule("restart-slide-0") == "ignored" and _object_rule("restart-slide-0->grasp", True) == "recorded"
+
+
+class _NoSlideSucceeds:
+    """The store with every slide's C_M asking finger contact over more than the whole path: no slide
+    trial can succeed, so the best by Qm is performed (a real push) and the plan must restart."""
+
+    def __init__(self, store):
+        self._store = store
+
+    def __getattr__(self, name):
+        return getattr(self._store, name)
+
+    @staticmethod
+    def _strict(m):
+        return dataclasses.replace(m, constraints=dataclasses.replace(m.constraints, min_contact_fraction=1.01))
+
+    def get(self, kind, name):
+        e = self._store.get(kind, name)
+        return self._strict(e) if kind == "manipulation" else e
+
+    def manipulations(self, category):
+        return [self._strict(m) for m in self._store.manipulations(category)]
+
+
+def test_a_slide_that_misses_its_constraints_restarts_from_where_it_left_the_object(state):
+    """A4 step 3 end to end on the CD: the performed push leaves the CD in F (only its contact constraint
+    fails), the plan adapts again there and grasps it without another slide; the plan keeps the push,
+    starts from the initial pose and verifies (the restart's push replayed, the trajectory through it)."""
+    from pregrasp_cli.verify import verify_plan
+
+    trial = P._trial(state, job("cd"))
+    config = P.PlanConfig(max_preshapes=1, max_manipulations=1, max_targets=1)
+    plan = P.plan_trial(trial, state["classifier"], _NoSlideSucceeds(state["store"]), config, source="t")
+    info = plan["plan"]
+    first = info["attempts"][0]
+    assert not first["success"] and "performed the best by Qm" in first["slide"]["reason"], first
+    assert info["fallbacks"][0]["kind"] == "restart" and info["attempts"][1]["kind"] == "restart"
+    assert info["attempts"][1]["restart"] == 1 and info["attempts"][1]["slide"]["already_in_region"]
+    assert plan["result"]["success"], plan["result"]["reason"]
+    assert "1 restart(s)" in plan["result"]["reason"]
+    (restart,) = info["restarts"]
+    assert plan["object"]["pose_index"] == 0  # the trial's pose, not the restart's
+    assert restart["slide"]["object_pose_initial"] == plan["object"]["pose_initial"]
+    assert plan["slide"]["object_pose_initial"] == restart["object_pose"] == restart["slide"]["object_pose_final"]
+    names = [s["name"] for s in plan["trajectory"]["segments"]]
+    assert names[:2] == ["home->restart-slide-0", "restart-slide-0"] and names[-1] == "grasp->lift", names
+    report = verify_plan(plan, "restarted.json")
+    assert report["passed"], [c for c in report["checks"] if c["status"] == "fail"]
+    replay = next(c for c in report["checks"] if c["name"] == "slide.replay")
+    assert replay["value"]["restarts"] == 1 and replay["value"]["restart_position_error"] < 1e-9
