@@ -254,7 +254,7 @@ def test_nearest_point_of_region():
     assert np.allclose(sr.nearest_point(sq, [-1.0, -2.0]), [0.0, 0.0])
 
 
-def test_rank_candidates_puts_tipping_top_press_after_and_drops_no_contact(scene):
+def test_rank_candidates_puts_tipping_top_press_after_and_drops_no_contact_or_deep_starts(scene):
     tall = trimesh.creation.box([0.08, 0.08, 0.3])  # mu_t h = 0.09 > r = 0.04: a press on its top tips it
     T0 = make_transform([0.6, -0.3, 0.72 + 0.15])
     m = manip([(0.3, -0.45), (0.5, -0.45), (0.5, 0.1), (0.3, 0.1)])
@@ -277,3 +277,10 @@ def test_rank_candidates_puts_tipping_top_press_after_and_drops_no_contact(scene
         press = S.press_configuration(w, b, T1, squat)
         assert press is not None
         assert S.candidate_ranks(w, [m, m], squat, 0.5, matrix_to_pose(T1), [away, press]) == [3, 0]
+        # the arm trajectory home -> slide refuses a goal that penetrates the object deeper than
+        # constants.CONTACT_END_TOLERANCE: such a start ranks with the contact-free ones
+        deep = make_transform([0.6, -0.3, 0.745 + 0.02])  # the box 20 mm up into the pressing hand
+        shallow = make_transform([0.6, -0.3, 0.745 + 0.004])
+        assert S.candidate_ranks(w, [m], squat, 0.5, matrix_to_pose(deep), [press]) == [3]
+        assert S.candidate_ranks(w, [m], squat, 0.5, matrix_to_pose(shallow), [press]) == [0]
+

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from pregrasp_cli import constants
 from pregrasp_cli.errors import InputError, PregraspError
 from pregrasp_cli.geometry import make_transform, pose_to_matrix, transform_points
 from pregrasp_cli.model import JointState, Pose
@@ -381,7 +382,10 @@ def candidate_ranks(world, manips: list, mesh, mass: float, pose_initial: Pose, 
     """Rank 0 (best) .. 3 of each contact configuration in ``joint_states`` (JointState each).
 
     Each configuration is checked kinematically towards the nearest point of its F (from the
-    ``manips``): no finger contact is worst (rank 3, left out unless every one has it); a side
+    ``manips``): no finger contact is worst (rank 3, left out unless every one has it), and so is a
+    hand penetrating the object deeper than ``constants.CONTACT_END_TOLERANCE`` (adapt's "collides at
+    the start pose"): the arm trajectory home -> slide refuses that goal, so a slide from it can never
+    become a plan (the water jug's lid press, a middle finger 13 mm inside the handle's root); a side
     push whose contacts face towards F (it would have to pull) or a push that would tip the object
     (:func:`slide_region.tip_ratio` above :data:`TIP_RATIO`: a tall object pressed on top) is rank 2;
     a side push more than about 45 deg off the way to F rank 1; the rest rank 0. Ties keep the given
@@ -400,7 +404,8 @@ def candidate_ranks(world, manips: list, mesh, mass: float, pose_initial: Pose, 
         touching = world.link_contacts(links, body)
         if not touching and lower_onto_top(world, body, links) is not None:  # a hovering press (see _slide)
             touching = world.link_contacts(links, body)
-        if not touching:
+        deepest = min((c.distance for c in world.closest_points(world.robot, body, 0.0)), default=0.0)
+        if not touching or deepest < -constants.CONTACT_END_TOLERANCE:
             ranks.append(3)
             continue
         press = sp.press_direction([c.normal for c in touching.values()])

@@ -47,7 +47,7 @@ from pregrasp_cli.sim import silence_stdout
 
 RESOLUTION = motion.RESOLUTION  # rad
 CONTACT_RADIUS = 0.15  # rad (max-norm) around an end that touches the object
-CONTACT_TOLERANCE = 0.01  # m of penetration of the object allowed there
+CONTACT_TOLERANCE = constants.CONTACT_END_TOLERANCE  # m of penetration of the object allowed there
 TABLE_MARGIN = 0.5  # fraction of the penetration tolerance allowed against the table away from the ends
 LIFT_HEIGHT = 0.10  # m
 LIFT_STEP = 0.01  # m between IK solutions of the lift
