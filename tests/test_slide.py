@@ -277,3 +277,61 @@ def test_rank_candidates_puts_tipping_top_press_after_and_drops_no_contact(scene
         press = S.press_configuration(w, b, T1, squat)
         assert press is not None
         assert S.candidate_ranks(w, [m, m], squat, 0.5, matrix_to_pose(T1), [away, press]) == [3, 0]
+
+
+def test_targets_keep_clear_of_the_ends_of_f_along_the_edge():
+    band = [[0.25, -0.62], [0.3, -0.62], [0.3, -0.13], [0.25, -0.13]]
+    assert sr.along_edge(band, [0.28, -0.131])[1] == pytest.approx(-0.13 - sr.EDGE_END_MARGIN)
+    assert sr.along_edge(band, [0.28, -0.7])[1] == pytest.approx(-0.62 + sr.EDGE_END_MARGIN)
+    assert sr.along_edge(band, [0.28, -0.4]).tolist() == [0.28, -0.4]  # inland: unchanged
+    short = [[0.25, -0.2], [0.3, -0.2], [0.3, -0.18], [0.25, -0.18]]
+    assert sr.along_edge(short, [0.28, -0.18])[1] == pytest.approx(-0.185)  # a quarter of a short F
+
+
+def _ruler_region(scene, T):
+    ruler = trimesh.creation.box([0.3, 0.03, 0.003])
+    region = manip([(0.18, -0.6), (0.34, -0.6), (0.34, 0.2), (0.18, 0.2)], (0.3, 0.48))
+    return ruler, sr.final_region(region, scene, transform_points(T, ruler.vertices))
+
+
+def test_overhang_aim_measures_the_overhang_on_the_object_as_it_lies(scene):
+    turn = make_transform([0.3, -0.3, 0.7215], [0, 0, np.sin(0.3), np.cos(0.3)])  # 34 deg off across
+    ruler, reg = _ruler_region(scene, turn)
+    for aim in (0.0, 0.5, 0.75, 1.0):
+        c = turn[:3, 3]
+        x = sr.overhang_aim(reg, transform_points(turn, ruler.vertices), c, aim)
+        at = turn.copy()
+        at[0, 3] = x
+        over = sr.pose_checks(reg, at, ruler)["overhang"]
+        assert over == pytest.approx(0.48 - aim * 0.18, abs=1e-9)
+    assert sr.overhang_aim({"edge_x": None, "overhang": None}, ruler.vertices, np.zeros(3), 0.5) is None
+
+
+def test_a_correction_follows_the_objects_own_overhang_not_only_the_polygon(scene, monkeypatch):
+    """A ruler whose centroid ends well inside the band's polygon, but turned so that its own overhang
+    misses the band, is corrected (towards more overhang); one in F by the margin is not."""
+    across = make_transform([0.0, -0.3, 0.7215])
+    ruler, reg = _ruler_region(scene, across)
+    poly = np.array(reg["polygon"])
+    x_mid = 0.5 * (poly[:, 0].min() + poly[:, 0].max())
+    planned = []
+
+    def plan_path(world, body, T, arm, links, steps, constraints, **kw):
+        planned.append(steps[-1][:3, 3].copy())
+        return sp.ArmPath(False, "stub")
+
+    class Stub:
+        def set_joints(self, *a, **k):
+            pass
+
+    monkeypatch.setattr(sp, "plan_path", plan_path)
+    path = sp.ArmPath(True, "", palm=[np.eye(4)], arm=[None], objects=[np.eye(4)])
+    extend = S._corrector(Stub(), 0, ruler, path, [], {}, reg, np.array([x_mid, -0.3]), ManipulationConstraints(), 0)
+    inside = make_transform([x_mid, -0.3, 0.7215])
+    assert sr.pose_checks(reg, inside, ruler)["inland"] >= S.CORRECT_MARGIN
+    assert extend(inside, 1.0) is None and not planned
+    turned = inside @ make_transform([0, 0, 0], [0, 0, np.sin(0.61), np.cos(0.61)])  # 70 deg: 25% out
+    check = sr.pose_checks(reg, turned, ruler)
+    assert check["d_region"] == 0.0 and check["off_band"] > 0.0
+    assert extend(turned, 1.0) is None and len(planned) == 1  # a correction was planned (the stub refused it)
+    assert planned[0][0] < -1e-3  # towards the edge (world -x): more of the turned ruler out

@@ -201,6 +201,7 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
             if len(poly) < 3:
                 continue
             target = np.array([poly[:, 0].min() + EDGE_AIM * (poly[:, 0].max() - poly[:, 0].min()), target[1]])
+            target = sr.along_edge(poly, target)  # clear of F's ends along the edge
             if not sr.inside(poly, target):
                 continue
         targets.append((target, yaw, reg))
@@ -302,19 +303,29 @@ def slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, jo
 def _corrector(world, body: int, mesh, path, links, hand: dict, region: dict, target, constraints, rng_seed: int):
     """The ``extend`` callback of :func:`slide_physics.push`: closed-loop corrections towards ``target``.
 
-    When the simulated object's centroid is not inside F by at least :data:`CORRECT_MARGIN`, a
-    straight correction from where the object is towards ``target`` is verified like the main
-    path (arm IK per step from the last joints, continuity, finger contact within
-    :data:`CORRECT_CONTACT` of the object at its simulated pose, no table collision); ``path`` is
-    extended in place and the new palm poses and times are returned, else None.
+    When the simulated object is not inside F by at least :data:`CORRECT_MARGIN` (as
+    :func:`slide_region.pose_checks` measures it: the centroid in the polygon and, at an overhang
+    edge, the object's own overhang in its band), a straight correction from where the object is
+    towards ``target`` is verified like the main path (arm IK per step from the last joints,
+    continuity, finger contact within :data:`CORRECT_CONTACT` of the object at its simulated pose,
+    no table collision); ``path`` is extended in place and the new palm poses and times are
+    returned, else None. At an overhang edge the target's x is re-aimed at :data:`EDGE_AIM` of the
+    band for the object as it lies (its yaw, and so its extent across the edge, may differ from the
+    planned one).
     """
     poly = np.asarray(region["polygon"])
 
     def extend(T_obj: np.ndarray, t_end: float):
         c = transform_points(T_obj, np.asarray(mesh.centroid, float)[None])[0]
-        if sr.inside(poly, c[:2]) and sr.edge_distance(poly, c[:2]) >= CORRECT_MARGIN:
+        check = sr.pose_checks(region, T_obj, mesh)
+        if check["d_region"] == 0.0 and check["off_band"] == 0.0 and check["inland"] >= CORRECT_MARGIN:
             return None
-        shift = np.array([target[0] - c[0], target[1] - c[1], 0.0])
+        goal = np.asarray(target, float)
+        x = sr.overhang_aim(region, transform_points(T_obj, mesh.vertices), c, EDGE_AIM)
+        if x is not None:  # inside the polygon's x range, CORRECT_MARGIN clear of it where it is wide enough
+            lo, hi = poly[:, 0].min() + CORRECT_MARGIN, poly[:, 0].max() - CORRECT_MARGIN
+            goal = np.array([float(np.clip(x, lo, hi)) if lo < hi else x, goal[1]])
+        shift = np.array([goal[0] - c[0], goal[1] - c[1], 0.0])
         if np.linalg.norm(shift) < 1e-3:
             return None
         world.set_joints(hand)

@@ -35,6 +35,8 @@ MIN_BAND = 0.003
 #: the push amplifies last-bit differences (a quaternion round trip of the commanded poses moved a
 #: CD's final pose 0.3-3.2 mm), so a pose on the boundary may replay outside F elsewhere.
 IN_REGION_MARGIN = 0.002
+#: Slide targets lie at least this far (m) from F's ends along the near edge (:func:`along_edge`).
+EDGE_END_MARGIN = 0.02
 
 
 def clip_convex(polygon, clip) -> np.ndarray:
@@ -251,3 +253,34 @@ def tip_ratio(vertices_world, centroid, direction, push_height: float, mu_table:
     """
     r = support_reach(vertices_world, centroid, direction)
     return float(mu_table * max(0.0, push_height) / max(r, 1e-6))
+
+
+def along_edge(polygon, point, margin: float = EDGE_END_MARGIN) -> np.ndarray:
+    """(2,) ``point`` with its y moved at least ``margin`` (m; at most a quarter of F's extent in y)
+    inside the (k, 2) polygon's y range: F's ends along the near edge, where a push that stops a few
+    millimetres short of its target ends less than :data:`IN_REGION_MARGIN` inside F."""
+    poly = np.asarray(polygon, float).reshape(-1, 2)
+    lo, hi = float(poly[:, 1].min()), float(poly[:, 1].max())
+    m = min(margin, 0.25 * (hi - lo))
+    return np.array([float(point[0]), float(np.clip(point[1], lo + m, hi - m))])
+
+
+def overhang_aim(region: dict, vertices_world, centroid, aim: float) -> float | None:
+    """World x (m) of the centroid that puts the object, as its (n, 3) world ``vertices_world`` lie, at
+    the overhang ``aim`` of the way across the region's band (0: most overhang, 1: least, the least
+    also sticking out ``min_overhang``); None without an overhang band or when the band is empty for
+    this extent. Unlike the band of :func:`final_region` (which assumes the centroid halfway across the
+    extent), the overhang is measured on the vertices as :func:`pose_checks` measures it."""
+    if region.get("edge_x") is None or region.get("overhang") is None:
+        return None
+    v = np.asarray(vertices_world, float)
+    e = extent_across_edge(v, (1.0, 0.0))
+    if e <= 0.0:
+        return None
+    o_lo, o_hi = region["overhang"]
+    o_lo = max(o_lo, (region.get("min_overhang") or 0.0) / e)
+    if o_hi - o_lo < MIN_BAND / e:
+        return None
+    f = o_hi - aim * (o_hi - o_lo)
+    # overhang f = (edge - x_min) / e: move the object by edge - f e - x_min
+    return float(centroid[0] + region["edge_x"] - f * e - float(v[:, 0].min()))
