@@ -282,6 +282,9 @@ def test_rank_candidates_puts_tipping_top_press_after_and_drops_no_contact(scene
 def test_targets_keep_clear_of_the_ends_of_f_along_the_edge():
     band = [[0.25, -0.62], [0.3, -0.62], [0.3, -0.13], [0.25, -0.13]]
     assert sr.along_edge(band, [0.28, -0.131])[1] == pytest.approx(-0.13 - sr.EDGE_END_MARGIN)
+    # flat F's end at y = -0.13 is where the arm reaches back over its base: edge grasps of the ruler there
+    # were mostly "start pose unreachable" (measured at y = -0.15); targets stop short of y = -0.17
+    assert sr.along_edge(band, [0.28, -0.131])[1] <= -0.17
     assert sr.along_edge(band, [0.28, -0.7])[1] == pytest.approx(-0.62 + sr.EDGE_END_MARGIN)
     assert sr.along_edge(band, [0.28, -0.4]).tolist() == [0.28, -0.4]  # inland: unchanged
     short = [[0.25, -0.2], [0.3, -0.2], [0.3, -0.18], [0.25, -0.18]]

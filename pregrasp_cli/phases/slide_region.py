@@ -35,8 +35,10 @@ MIN_BAND = 0.003
 #: the push amplifies last-bit differences (a quaternion round trip of the commanded poses moved a
 #: CD's final pose 0.3-3.2 mm), so a pose on the boundary may replay outside F elsewhere.
 IN_REGION_MARGIN = 0.002
-#: Slide targets lie at least this far (m) from F's ends along the near edge (:func:`along_edge`).
-EDGE_END_MARGIN = 0.02
+#: Slide targets lie at least this far (m) from F's ends along the near edge (:func:`along_edge`): a push
+#: stops a few mm off its target, and edge grasps of a 30 cm ruler 20 mm from the flat F's end by the arm's
+#: base were mostly out of reach (start pose unreachable 208 times against 61 at 120 mm from it).
+EDGE_END_MARGIN = 0.04
 
 
 def clip_convex(polygon, clip) -> np.ndarray:
