@@ -34,10 +34,10 @@ POSES = {
     "ruler": ("flat", 0.35, [(0.0, -0.2, 0.0), (0.0, -0.45, -0.6), (0.0, -0.3, 0.6)]),
     "stapler": ("light_box", None, [(0.50, -0.2, 0.0), (0.55, -0.1, 0.8), (0.45, -0.3, -0.4)]),
     "baseball_bat": ("light_box", None, [(0.55, -0.2, 1.5708), (0.50, -0.1, 1.3), (0.60, -0.25, 1.8)]),
-    # heavy boxes across heavy_box_slide_to_edge (30-40% overhanging, y from -0.58 to -0.18), each with its
+    # heavy boxes across heavy_box_slide_to_edge (30-40% overhanging, y from -0.58 to -0.40), each with its
     # long side across the edge, along it, and between
-    "dictionary": ("heavy_box", 0.33, [(0.0, -0.5, 0.0), (0.0, -0.35, 1.5708), (0.0, -0.22, 0.8)]),
-    "food_box": ("heavy_box", 0.33, [(0.0, -0.5, 1.5708), (0.0, -0.35, 0.0), (0.0, -0.22, 0.8)]),
+    "dictionary": ("heavy_box", 0.33, [(0.0, -0.54, 0.0), (0.0, -0.47, 1.5708), (0.0, -0.42, 0.8)]),
+    "food_box": ("heavy_box", 0.33, [(0.0, -0.54, 1.5708), (0.0, -0.47, 0.0), (0.0, -0.42, 0.8)]),
     # the tin is wider than any wrap opens: cylinder_slide_to_edge (25-38% overhanging, y -0.58 to -0.28)
     "cookie_tin": ("cylinder", 0.31, [(0.0, -0.52, 0.0), (0.0, -0.42, 0.0), (0.0, -0.32, 0.0)]),
     "water_jug": ("cylinder", None, [(0.55, -0.1, 0.0), (0.50, -0.2, 0.5), (0.60, -0.3, -0.3)]),

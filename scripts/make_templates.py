@@ -305,8 +305,11 @@ def build() -> list[tuple[str, object]]:
         # 20 held the book or the food box with 40 mm overhanging; with 55-70 mm, 11 of 40 held. The fingers
         # under the overhang and the thumb on top hold the box's weight against the lever to its centre of
         # mass, so the overhang is the lever arm of the grip. The wrap is out of the arm's reach beyond
-        # y = -0.6 m and, mostly, at y > -0.2 m (the hand then works close to the arm's own base).
-        FinalRegion(rect(0.18, 0.38, -0.58, -0.18), "robot", (0.30, 0.40)),
+        # y = -0.6 m. Closer to the arm's base fewer approaches are reachable: at the 18 slide-end poses of
+        # the book in Table 2 (y -0.58 to -0.18, 8 grasped), the same poses moved to y = -0.45 m were
+        # grasped at 12 of 18 (one grasp phase each, no fallback); 4 poses that failed at y -0.19 to -0.29
+        # were grasped at 3 of 4 at y = -0.45 and 1 of 4 at -0.35. So F ends at y = -0.40 m.
+        FinalRegion(rect(0.18, 0.38, -0.58, -0.40), "robot", (0.30, 0.40)),
         ("bimanual_underside_lift", "medium_wrap"), SOURCE,
         "Slide the heavy box to the near edge until 30-40% of it overhangs, so that fingers and thumb get "
         "under it for an underside lift or a wrap over the edge, to the robot's right where the arm reaches "

@@ -86,3 +86,19 @@ def test_plan_fallbacks_go_only_to_fitting_regions_when_there_are_any(store):
                         lambda m, p: m.name == "heavy_box_slide_to_edge")
     assert edge_only == [km for km in plain if km[1].name == "heavy_box_slide_to_edge"] and edge_only
     assert _combos(adapted, store, "heavy_box", PlanConfig(max_preshapes=3), 0, lambda m, p: False) == plain
+
+
+def test_the_one_handed_edge_wraps_keep_away_from_the_arms_base(store):
+    """The medium wrap over the near edge (fingers under the overhang, thumb on top) holds a heavy
+    box where the arm reaches the edge from its side, not close to its own base: the book's Table 2
+    slide-end poses were grasped at 12 of 18 when moved to y = -0.45 m, and 4 that failed at y -0.19
+    to -0.29 m at 3 of 4 there, 1 of 4 at -0.35 m. The edge regions of heavy boxes and of the cookie
+    tin end on the robot's right (scripts/make_templates.py)."""
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    base_y = scene.robot.base_pose.position[1]
+    for name, y_max in (("heavy_box_slide_to_edge", -0.40), ("cylinder_slide_to_edge", -0.28)):
+        m = store.get("manipulation", name)
+        ys = [v[1] for v in m.final_region.polygon]
+        assert "medium_wrap" in m.grasp_types
+        assert max(ys) == pytest.approx(y_max) and max(ys) - base_y <= -0.28
+        assert min(ys) >= -0.6  # beyond, the wrap is out of the arm's reach

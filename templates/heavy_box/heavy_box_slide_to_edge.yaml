@@ -12,8 +12,8 @@ final_region:
   polygon:
   - [0.18, -0.58]
   - [0.38, -0.58]
-  - [0.38, -0.18]
-  - [0.18, -0.18]
+  - [0.38, -0.4]
+  - [0.18, -0.4]
   frame_id: robot
   overhang: [0.3, 0.4]
 grasp_types: [bimanual_underside_lift, medium_wrap]
