@@ -307,8 +307,9 @@ def build() -> list[tuple[str, object]]:
         # mass, so the overhang is the lever arm of the grip. The wrap is out of the arm's reach beyond
         # y = -0.6 m. Closer to the arm's base fewer approaches are reachable: at the 18 slide-end poses of
         # the book in Table 2 (y -0.58 to -0.18, 8 grasped), the same poses moved to y = -0.45 m were
-        # grasped at 12 of 18 (one grasp phase each, no fallback); 4 poses that failed at y -0.19 to -0.29
-        # were grasped at 3 of 4 at y = -0.45 and 1 of 4 at -0.35. So F ends at y = -0.40 m.
+        # grasped at 12 of 18 (one grasp phase each, no fallback), moved to y = -0.35 m at 5 of 18; the food
+        # box's 18 (14 grasped in Table 2) at 12 of 18 at y = -0.45 m and 10 of 18 at -0.35 m. So F ends at
+        # y = -0.40 m.
         FinalRegion(rect(0.18, 0.38, -0.58, -0.40), "robot", (0.30, 0.40)),
         ("bimanual_underside_lift", "medium_wrap"), SOURCE,
         "Slide the heavy box to the near edge until 30-40% of it overhangs, so that fingers and thumb get "

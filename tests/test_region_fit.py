@@ -90,10 +90,10 @@ def test_plan_fallbacks_go_only_to_fitting_regions_when_there_are_any(store):
 
 def test_the_one_handed_edge_wraps_keep_away_from_the_arms_base(store):
     """The medium wrap over the near edge (fingers under the overhang, thumb on top) holds a heavy
-    box where the arm reaches the edge from its side, not close to its own base: the book's Table 2
-    slide-end poses were grasped at 12 of 18 when moved to y = -0.45 m, and 4 that failed at y -0.19
-    to -0.29 m at 3 of 4 there, 1 of 4 at -0.35 m. The edge regions of heavy boxes and of the cookie
-    tin end on the robot's right (scripts/make_templates.py)."""
+    box where the arm reaches the edge from its side, not close to its own base: the book's 18 Table 2
+    slide-end poses were grasped at 12 of 18 when moved to y = -0.45 m and at 5 of 18 at -0.35 m (the
+    food box's at 12 and 10). The edge regions of heavy boxes and of the cookie tin end on the robot's
+    right (scripts/make_templates.py)."""
     scene = assets.load_scene(constants.DEFAULT_SCENE)
     base_y = scene.robot.base_pose.position[1]
     for name, y_max in (("heavy_box_slide_to_edge", -0.40), ("cylinder_slide_to_edge", -0.28)):
