@@ -267,9 +267,8 @@ def _pass(adapted, trial, store, category, config, world, physics, t_start, repo
             done.update((j, manip.name, 0) for j in range(k + 1))
             seed = trial.seed
         else:
-            seed = trial.seed if t == 0 else trial_seed(trial.seed, name, idx, "target", k, manip.name, t)
-            if r:
-                seed = trial_seed(trial.seed, name, idx, "restart", r, k, manip.name, t)
+            seed = (trial_seed(trial.seed, name, idx, "restart", r, k, manip.name, t) if r else
+                    trial.seed if t == 0 else trial_seed(trial.seed, name, idx, "target", k, manip.name, t))
             s_plan = _slide_attempt(adapted, k, manip, seed, world, physics, trial)
             done.add((k, manip.name, t))
         if attempts and kind != "restart":

@@ -180,9 +180,9 @@ def _replay_restarts(ctx: _Ctx) -> tuple[np.ndarray | None, list[str], float, fl
             bad.append(f"{where} starts {d0 * 1000:.1f} mm from where the object was")
         sim, errs = _replay_push(ctx, s, T0, where)
         d, a = _pose_error(sim["T_final"], _pose(s["object_pose_final"], f"{where}.object_pose_final", ctx.source))
-        worst_d = max(worst_d, d, *(e[0] for e in errs))
-        worst_a = max(worst_a, a, *(e[1] for e in errs))
-        if max(d, *(e[0] for e in errs)) > POSITION_TOLERANCE or max(a, *(e[1] for e in errs)) > ANGLE_TOLERANCE:
+        push_d, push_a = max(d, *(e[0] for e in errs)), max(a, *(e[1] for e in errs))
+        worst_d, worst_a = max(worst_d, push_d), max(worst_a, push_a)
+        if push_d > POSITION_TOLERANCE or push_a > ANGLE_TOLERANCE:
             bad.append(f"{where} replays {d * 1000:.1f} mm / {math.degrees(a):.1f} deg from its recorded end")
         T = sim["T_final"]
     return T, bad, worst_d, worst_a
