@@ -334,9 +334,10 @@ def test_cli_pipeline_slide_plan_of_the_food_box(tmp_env, tmp_path, capsys):
 
 @pytest.mark.slow
 def test_cli_slide_of_the_ruler_replays_exactly(tmp_env, tmp_path, capsys):
-    """The bundled ruler at pose 1: slide_plan pushes for several candidates and targets on one physics
-    World; the performed push replayed 101 mm / 57 deg off when pushes reused an emptied World (~20 s)."""
-    r, plan = cli_slide_and_verify(tmp_path, capsys, "ruler", 1)
+    """The bundled ruler at pose 13: slide_plan pushes for several candidates and targets on one physics
+    World (4 simulated trials at 3af4e40; at pose 1 the first push now succeeds); the performed push
+    replayed 101 mm / 57 deg off when pushes reused an emptied World (~20 s)."""
+    r, plan = cli_slide_and_verify(tmp_path, capsys, "ruler", 13)
     assert len(plan["slide"]["waypoints"]) >= 2 and sum(t.get("simulated", False) for t in plan["slide"]["trials"]) > 1
     rep = check(r, "slide.replay")["value"]
     assert rep["final_position_error"] < 1e-9 and rep["path_position_error"] < 1e-9, rep
