@@ -529,3 +529,35 @@ def test_a_good_sample_that_fails_its_lift_does_not_skip_the_rest_of_its_batch(m
                         seed=0, mu=0.5, finger_torque=0.8, time_cap=None)
     assert out is None and seen == list(range(10)) and entry["lifts"] == 2
     assert lifted_on == [twin, twin]  # the lifts leave the planning World's state alone
+
+
+def test_the_reach_test_never_rules_out_a_pose_the_arm_reaches(trial):
+    """Forward kinematics of random arm configurations: every flange pose passes; poses beyond the
+    stretched arm, at the shoulder, or with the wrist bent past joint 6's limit do not."""
+    from pregrasp_cli.phases.grasp_reach import ArmReach
+
+    with open_world(trial) as world:
+        reach = ArmReach.of_world(world)
+        assert reach is not None and abs(reach.upper - 0.42) < 1e-4 and abs(reach.fore - 0.40) < 1e-4
+        assert abs(reach.wrist - 0.081) < 1e-4 and abs(reach.r_max - 0.82) < 1e-4
+        arm = world.arm_joint_names
+        limits = world.joint_limits(arm)
+        rng = np.random.default_rng(3)
+        for _ in range(300):
+            world.set_joints(dict(zip(arm, rng.uniform(limits[:, 0], limits[:, 1]).tolist())))
+            assert reach.reachable(world.link_pose(world.flange))
+        world.set_joints(dict(zip(arm, [0.0] * 7)))  # straight up: the flange 0.82 + 0.081 m above S
+        T = world.link_pose(world.flange)
+        assert abs(T[2, 3] - reach.shoulder[2] - 0.901) < 1e-3 and reach.reachable(T)
+        T_far = T.copy()
+        T_far[2, 3] += 0.03  # beyond the stretched arm
+        assert not reach.reachable(T_far)
+        T_in = np.eye(4)
+        T_in[:3, 3] = reach.shoulder + (0.0, 0.0, 0.081 + 0.2)  # wrist 0.2 m above S: the elbow cannot fold that far
+        assert not reach.reachable(T_in)
+        T_back = np.eye(4)  # the wrist 0.6 m out along +x, the flange pointing straight back at the shoulder
+        T_back[:3, :3] = np.array([[0, 0, -1], [0, 1, 0], [1, 0, 0]], dtype=float)
+        T_back[:3, 3] = reach.shoulder + (0.6, 0.0, 0.0) - 0.081 * T_back[:3, 2]
+        assert np.allclose(T_back[:3, 2], (-1.0, 0.0, 0.0))
+        assert not reach.reachable(T_back)  # the forearm would have to turn back by more than 120 deg
+

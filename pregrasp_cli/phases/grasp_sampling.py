@@ -46,6 +46,7 @@ from pregrasp_cli.model import Contact, GraspType, JointState, Pose
 from pregrasp_cli.phases.grasp_closing import CONTACT_TOL, FingerClosing
 from pregrasp_cli.phases.grasp_contacts import HullSet, link_cores, link_region, region_contacts
 from pregrasp_cli.phases.grasp_frame import GraspFrame, grasp_frame
+from pregrasp_cli.phases.grasp_reach import ArmReach
 from pregrasp_cli.phases.grasp_rays import RAYS_PER_LEVEL, Ray, surface_rays
 from pregrasp_cli.quality import GraspQuality, evaluate_grasp
 
@@ -58,6 +59,8 @@ CONTACT_MERGE = 0.004
 MAX_APPROACH_STEPS = 40
 #: Rate a link lying on the object by its whole contact region (:mod:`.grasp_contacts`), not one point.
 CONTACT_REGIONS = True
+#: Skip the arm IK of start poses the arm cannot reach (:mod:`.grasp_reach`; same answers, faster).
+REACH_PREFILTER = True
 #: An object sticking out this far (m) over a table edge is grasped from that edge first.
 EDGE_OVERHANG = 0.01
 #: The grasp centre is aimed this far (m) into the face met along the approach (the near face from
@@ -184,6 +187,9 @@ class GraspSampler(FingerClosing):
         self._cores: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._rays: dict[int, list[Ray]] = {}
         self._last_start: JointState | None = None  # arm joints of the last start pose reached
+        #: the arm's exact reach test (None: not an SRS arm): start poses it rules out skip the IK
+        self.reach = ArmReach.of_world(world) if REACH_PREFILTER else None
+        self.ik_skipped = 0  # start poses ruled out without the solver
 
     # -- links ------------------------------------------------------------------------------
 
@@ -428,6 +434,15 @@ class GraspSampler(FingerClosing):
         return {n: min((c.distance for b in bodies for c in w.closest_points(w.robot, b, limit, link_a=n)),
                        default=limit) for n in links}
 
+    def _may_reach(self, T_palm: np.ndarray) -> bool:
+        """False when no arm configuration puts the palm at ``T_palm`` (4, 4) with the hand as it is
+        now (:class:`~.grasp_reach.ArmReach`; True when the arm's structure is unknown)."""
+        if self.reach is None:
+            return True
+        w = self.world
+        T_flange_palm = np.linalg.solve(w.link_pose(w.flange), w.link_pose(w.hand.palm_link))
+        return self.reach.reachable(T_palm @ np.linalg.inv(T_flange_palm))
+
     def _ik(self, T: np.ndarray, seed: JointState, tries: int) -> JointState | None:
         res = self.world.arm_ik(self.world.hand.palm_link, T, seed=seed, max_tries=tries, rng=0, apply=True,
                                 fail_fast=True)
@@ -454,6 +469,10 @@ class GraspSampler(FingerClosing):
                              closing_world=tuple(float(x) for x in closing),
                              approach_world=tuple(float(x) for x in approach))
         w.set_joints(grasp.joints_open)
+        if not self._may_reach(T):
+            self.ik_skipped += 1
+            sample.reason = "start pose unreachable"
+            return sample
         q_arm = self._ik(T, self.arm_seed, 3)
         if q_arm is None and self._last_start is not None:  # neighbouring samples: the last reached start pose
             q_arm = self._ik(T, self._last_start, 1)
