@@ -561,3 +561,28 @@ def test_the_reach_test_never_rules_out_a_pose_the_arm_reaches(trial):
         assert np.allclose(T_back[:3, 2], (-1.0, 0.0, 0.0))
         assert not reach.reachable(T_back)  # the forearm would have to turn back by more than 120 deg
 
+
+def test_link_distances_from_one_query_equal_a_query_per_link(trial):
+    from pregrasp_cli.phases.grasp import _setup
+    from pregrasp_cli.phases.grasp_sampling import GraspSampler
+    from pregrasp_cli.phases.poses import arm_ready
+
+    pose = assets.object_pose_on_table(trial.obj, trial.scene, 0.5, -0.2, 0.0)
+    with open_world(trial) as w:
+        body = _setup(w, trial, pose)
+        s = GraspSampler(w, body, pose, trial.obj.mesh.vertices, trial.obj.mesh.center_mass, 0.5, arm_ready(w),
+                         mesh=trial.obj.mesh)
+        rng = np.random.default_rng(2)
+        ready, hand = arm_ready(w).as_map(), w.hand_joint_names
+        limits = w.joint_limits(hand)
+        near = 0
+        for _ in range(20):
+            w.set_joints({n: ready[n] + rng.normal(0.0, 0.3) for n in w.arm_joint_names})
+            w.set_joints(dict(zip(hand, rng.uniform(limits[:, 0], limits[:, 1]).tolist())))
+            for limit, table in ((0.5, True), (0.05, True), (0.5, False)):
+                per_link = {n: min((c.distance for b in ((body, w.table) if table else (body,))
+                                    for c in w.closest_points(w.robot, b, limit, link_a=n)), default=limit)
+                            for n in s.hand_links}
+                assert s._link_distances(s.hand_links, limit, table) == per_link
+                near += sum(d < limit for d in per_link.values())
+        assert near > 0  # some links were within reach of the object or the table

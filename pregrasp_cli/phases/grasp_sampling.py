@@ -430,9 +430,13 @@ class GraspSampler(FingerClosing):
     def _link_distances(self, links: list[str], limit: float = 0.5, table: bool = False) -> dict[str, float]:
         """Link -> its smallest distance to the object (and the table), ``limit`` when farther."""
         w = self.world
-        bodies = (self.body, w.table) if table else (self.body,)
-        return {n: min((c.distance for b in bodies for c in w.closest_points(w.robot, b, limit, link_a=n)),
-                       default=limit) for n in links}
+        out = dict.fromkeys(links, limit)
+        # one query per body for the whole robot (a query per link costs a call each, ~20 per step)
+        for b in (self.body, w.table) if table else (self.body,):
+            for c in w.closest_points(w.robot, b, limit):
+                if c.link in out and c.distance < out[c.link]:
+                    out[c.link] = c.distance
+        return out
 
     def _may_reach(self, T_palm: np.ndarray) -> bool:
         """False when no arm configuration puts the palm at ``T_palm`` (4, 4) with the hand as it is
