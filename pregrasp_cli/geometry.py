@@ -558,3 +558,22 @@ def region_polygon_world(region, base_pose: Pose) -> np.ndarray:
         return poly
     pts = np.column_stack([poly, np.zeros(len(poly))])
     return transform_points(pose_to_matrix(base_pose), pts)[:, :2]
+
+
+def origin_separated(points: np.ndarray, separation: float = 1e-6, iterations: int = 40) -> bool:
+    """Whether the origin lies more than ``separation`` outside the convex hull of ``points`` (m, k),
+    shown by a plane that Gilbert's minimum-norm iteration (Frank-Wolfe on the hull) finds within
+    ``iterations``: microseconds where a 6-D Qhull takes milliseconds. False proves nothing."""
+    p = np.asarray(points, dtype=float)
+    x = p[int(np.argmin(np.einsum("ij,ij->i", p, p)))].copy()
+    for _ in range(iterations):
+        norm = float(np.linalg.norm(x))
+        if norm <= separation:
+            return False
+        dots = p @ x
+        i = int(np.argmin(dots))
+        if dots[i] > separation * norm:
+            return True  # every point lies beyond the plane normal to x at distance dots[i] / |x|
+        step = p[i] - x
+        x = x + float(np.clip(-(x @ step) / max(float(step @ step), 1e-300), 0.0, 1.0)) * step
+    return False

@@ -62,6 +62,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from pregrasp_cli.errors import InputError
+from pregrasp_cli.geometry import origin_separated
 from pregrasp_cli.model import Contact, Record
 
 #: method.md Part C item 9.
@@ -308,13 +309,15 @@ def _affine_rank(points: np.ndarray) -> int:
     return int(np.sum(s > RANK_TOLERANCE * max(1.0, float(s[0]))))
 
 
-def l1_hull_measure(wrenches) -> HullMeasure:
+def l1_hull_measure(wrenches, quick_reject: bool = False) -> HullMeasure:
     """Ferrari-Canny L1 measures of a primitive wrench set.
 
     Parameters
     ----------
     wrenches : (m, 6) float
         Primitive wrenches (rows), e.g. from :func:`contact_wrenches`.
+    quick_reject : bool
+        "origin outside" (margin None, volume 0) without Qhull when a separating plane shows it.
 
     Returns
     -------
@@ -327,6 +330,8 @@ def l1_hull_measure(wrenches) -> HullMeasure:
     rank = _affine_rank(w)
     if rank < 6:
         return HullMeasure(0.0, None, 0.0, rank, f"wrench space is degenerate (rank {rank} < 6)", None)
+    if quick_reject and origin_separated(w):
+        return HullMeasure(0.0, None, 0.0, rank, "origin outside the grasp wrench space", None)
     try:
         hull = _hull(w)
     except QhullError as exc:
@@ -515,6 +520,7 @@ def evaluate_grasp(
     model: str = "point",
     torsion_radius: float = DEFAULT_TORSION_RADIUS,
     linf: bool = False,
+    quick_reject: bool = False,  # see l1_hull_measure: for a grasp sampler's many rejects
 ) -> GraspQuality:
     """Force closure, Ferrari-Canny epsilon (L1, Linf) and wrench-space volume of a grasp.
 
@@ -581,16 +587,12 @@ def evaluate_grasp(
             volume=0.0, rank=0, linf_exact=linf, reason="fewer than 2 valid contacts", **common,
         )  # fmt: skip
     groups = _wrench_groups(positions, normals_in, mu, c, r, n_edges, model, float(torsion_radius))
-    l1 = l1_hull_measure(groups.reshape(-1, 6))
+    l1 = l1_hull_measure(groups.reshape(-1, 6), quick_reject=quick_reject)
     fc = l1.epsilon > FC_TOLERANCE
-    eps_linf: float | None = None
-    exact = False
-    if linf:
-        if fc:
-            eps_linf, exact = linf_epsilon(groups)
-            eps_linf = max(eps_linf, l1.epsilon)  # W_L1 is inside W_Linf
-        else:
-            eps_linf, exact = 0.0, True
+    eps_linf, exact = (0.0, True) if linf and not fc else (None, False)
+    if linf and fc:
+        eps_linf, exact = linf_epsilon(groups)
+        eps_linf = max(eps_linf, l1.epsilon)  # W_L1 is inside W_Linf
     return GraspQuality(
         force_closure=bool(fc), epsilon_l1=float(l1.epsilon), epsilon_linf=eps_linf, margin=l1.margin,
         volume=l1.volume, rank=l1.rank, linf_exact=exact, reason=l1.reason, **common,

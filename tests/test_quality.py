@@ -403,3 +403,35 @@ def test_quality_imports_only_lower_layers():
     internal = {m for m in names if m.startswith("pregrasp_cli")}
     assert internal <= {"pregrasp_cli.errors", "pregrasp_cli.model", "pregrasp_cli.geometry", "pregrasp_cli.constants"}
     assert not names & {"pybullet", "click", "rich", "sqlalchemy"}
+
+
+def test_origin_separated_knows_a_hull_around_the_origin_from_one_beside_it():
+    from pregrasp_cli.geometry import origin_separated
+
+    cross = np.vstack([np.eye(6), -np.eye(6)])
+    assert not origin_separated(cross)  # the origin is inside
+    assert origin_separated(cross + 2.0 * np.eye(6)[0])  # every point has x >= 1
+    assert not origin_separated(cross + 1.0 * np.eye(6)[0])  # the origin on the boundary: no proof
+    rng = np.random.default_rng(4)
+    tilted = rng.normal(size=(200, 6))
+    d = rng.normal(size=6)
+    d /= np.linalg.norm(d)
+    tilted += (0.5 - np.minimum(tilted @ d, 0.0))[:, None] * d  # all 0.5 or more beyond a plane through the origin
+    assert origin_separated(tilted)
+
+
+def test_a_quick_reject_gives_the_same_verdict_as_qhull():
+    """Random 2-4 point contacts on a unit sphere: force closure, epsilon and the reason agree; only
+    rejects skip Qhull."""
+    rng = np.random.default_rng(11)
+    quick = 0
+    for _ in range(150):
+        n = int(rng.integers(2, 5))
+        normals = rng.normal(size=(n, 3))
+        normals /= np.linalg.norm(normals, axis=1)[:, None]
+        contacts = np.hstack([normals, normals])  # positions on the sphere, outward normals
+        a = evaluate_grasp(contacts, mu=0.5, center=np.zeros(3), radius=1.0)
+        b = evaluate_grasp(contacts, mu=0.5, center=np.zeros(3), radius=1.0, quick_reject=True)
+        assert (a.force_closure, a.epsilon_l1, a.reason) == (b.force_closure, b.epsilon_l1, b.reason)
+        quick += b.margin is None and a.margin is not None
+    assert quick > 20

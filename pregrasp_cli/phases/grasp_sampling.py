@@ -519,7 +519,7 @@ class GraspSampler(FingerClosing):
             sample.reason = f"{len(sample.contacts)} contact(s)"
             return sample
         sample.quality = evaluate_grasp(sample.contacts, mu=self.mu, center=self.center,
-                                        vertices=self.vertices_world, linf=False)
+                                        vertices=self.vertices_world, linf=False, quick_reject=True)
         sample.reason = sample.quality.reason
         if sample.quality.force_closure and self.mesh is not None:
             sample.surface_gap = self.surface_gap(sample.contacts)
