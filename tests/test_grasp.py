@@ -562,6 +562,15 @@ def test_the_reach_test_never_rules_out_a_pose_the_arm_reaches(trial):
         assert not reach.reachable(T_back)  # the forearm would have to turn back by more than 120 deg
 
 
+def test_a_lift_stopped_early_says_whether_the_object_slid_or_turned():
+    from pregrasp_cli.phases import grasp_lift as GL
+
+    assert "moved 0.023 m" in GL.lift_verdict(0.023, np.radians(30.0), 0.02, aborted=True)
+    assert "stopped early" in GL.lift_verdict(0.023, 0.0, 0.02, aborted=True)
+    turned = GL.lift_verdict(0.004, np.radians(12.0), 0.02, aborted=True)
+    assert "turned 12.0 deg" in turned and "stopped early" in turned
+
+
 def test_link_distances_from_one_query_equal_a_query_per_link(trial):
     from pregrasp_cli.phases.grasp import _setup
     from pregrasp_cli.phases.grasp_sampling import GraspSampler

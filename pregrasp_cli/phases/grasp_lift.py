@@ -6,8 +6,9 @@ fingers squeeze with bounded joint torques (position control towards a target be
 configuration, with a force limit = the torque bound), the arm lifts the palm by ``LIFT_HEIGHT``
 along world z (joint-space interpolation between two IK solutions, position control) and holds for
 ``HOLD_TIME``. The test passes when, in the palm frame, the object's centre of mass moved less
-than ``MAX_DISPLACEMENT`` and the object turned less than ``MAX_ROTATION`` between the end of the
-squeeze and the end of the hold, and the object rose.
+than ``MAX_DISPLACEMENT`` and the object turned less than ``MAX_ROTATION`` from the end of the
+squeeze to the end of the hold, and the object rose (a check every ``CHECK_EVERY`` steps ends a
+test early once the object has clearly left its pose in the hand).
 During squeeze and lift the hand links and the object use anchored (static) friction
 (:func:`grasp_contact_model`, ``sim/contact.py``); the friction coefficients stay the scene's, and
 the contact model is undone afterwards so that the World's other users see the default one.
@@ -67,7 +68,13 @@ TIP_SPINNING = 0.0
 #: velocity and acceleration at both ends).
 LIFT_PROFILE = "linear"
 CHECK_EVERY = 24  # steps between slip checks
-ABORT_DISPLACEMENT = 2 * MAX_DISPLACEMENT  # the test stops early (and fails) past this slip
+#: The test stops early (and fails) at a check past either bound: a slip of twice MAX_DISPLACEMENT
+#: or a turn past MAX_ROTATION. Traced on 663 lifts of bench_grasp (all 8 objects, 24-step checks):
+#: of the 125 that held, the largest slip at a check was 18 mm (8 of them passed 1 cm on the way and
+#: settled back below it, so 1 cm would be wrong) and the largest turn 9.6 deg (never above the
+#: final bound); stopping at the turn as well cut the steps after the squeeze from 92208 to 77088.
+ABORT_DISPLACEMENT = 2 * MAX_DISPLACEMENT
+ABORT_ROTATION = MAX_ROTATION
 
 
 @dataclass(frozen=True)
@@ -238,9 +245,10 @@ def _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finge
     com = np.r_[world.objects[body].T_link_com[:3, 3], 1.0]  # centre of mass, object frame
     com0 = (T_palm_obj0 @ com)[:3]
 
-    def slipped() -> float:
+    def left_its_pose() -> bool:
         T = invert(world.link_pose(palm)) @ pose_to_matrix(world.object_pose(body))
-        return float(np.linalg.norm((T @ com)[:3] - com0))
+        return (float(np.linalg.norm((T @ com)[:3] - com0)) > ABORT_DISPLACEMENT
+                or float(rotation_angle(T[:3, :3], T_palm_obj0[:3, :3])) > ABORT_ROTATION)
 
     aborted = False
     for k in range(1, n_lift + n_hold + 1):
@@ -248,9 +256,9 @@ def _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finge
             a = lift_profile(k / n_lift, LIFT_PROFILE)
             world.drive_joints({n: (1 - a) * q_arm0[n] + a * q_arm1[n] for n in arm}, ARM_FORCE)
         world.step(1)
-        if k % CHECK_EVERY == 0 and slipped() > ABORT_DISPLACEMENT:
+        if k % CHECK_EVERY == 0 and left_its_pose():
             aborted = True
-            break  # the object has left the hand: no need to simulate the rest
+            break  # the object has moved in the hand: no need to simulate the rest
     T_palm = world.link_pose(palm)
     T_obj = pose_to_matrix(world.object_pose(body))
     T_palm_obj = invert(T_palm) @ T_obj
@@ -265,8 +273,11 @@ def _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finge
 def lift_verdict(displacement: float, rotation: float, hand_rise: float, aborted: bool = False) -> str:
     """``"held"``, or why a lift failed: the object's slip in the palm frame (m, rad) and how far the
     hand rose (m)."""
-    if aborted:
+    if aborted and displacement > ABORT_DISPLACEMENT:
         return f"object moved {displacement:.3f} m in the hand (> {MAX_DISPLACEMENT} m; stopped early)"
+    if aborted:
+        return (f"object turned {np.degrees(rotation):.1f} deg in the hand (> {np.degrees(MAX_ROTATION):.0f} deg; "
+                "stopped early)")
     if hand_rise < 0.8 * LIFT_HEIGHT:
         return f"the arm did not lift the hand (rose {hand_rise:.3f} m)"
     if displacement > MAX_DISPLACEMENT:
