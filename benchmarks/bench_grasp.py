@@ -1,5 +1,6 @@
-"""Benchmark of phase 4: per-object successes, the median grasp time per trial and the physics
-work (steps and simulation resets, which do not depend on the machine's load).
+"""Benchmark of phase 4: per-object successes, the median grasp time per trial (wall and this
+process's CPU time, which a loaded machine inflates less) and the work (physics steps, simulation
+resets, adapted samples and lift tests, which do not depend on the machine's load).
 
 Objects are placed directly at poses inside their final regions (default scene, near edge at
 x = 0.25 m): flat objects overhanging the edge by about a third (flat_slide_to_edge), heavy boxes
@@ -71,7 +72,7 @@ def main(argv=None) -> int:
     ap.add_argument("-v", "--verbose", action="store_true", help="each grasp type's reasons")
     args = ap.parse_args(argv)
     scene = assets.load_scene(args.scene)
-    times, ok, n, work = [], 0, 0, Counter()
+    times, cpus, ok, n, work, counts = [], [], 0, 0, Counter(), Counter()
     # a fresh database seeded from templates/ (the user's database keeps whatever it was seeded with)
     with tempfile.TemporaryDirectory() as tmp, TemplateStore.open(Path(tmp) / "bench.sqlite", seed=True) as store:
         for name, (category, overhang, poses) in POSES.items():
@@ -83,26 +84,33 @@ def main(argv=None) -> int:
                 for x, y, yaw in ([(0.5, -0.2, 0.0)] if args.direct else poses):
                     pose = (assets.object_pose_on_table(trial.obj, scene, x, y, yaw) if args.direct
                             else place(trial.obj, scene, x, y, yaw, overhang))
-                    t0 = time.perf_counter()
+                    t0, c0 = time.perf_counter(), time.process_time()
                     if args.direct:
                         sec = direct_grasp(world, store, trial, pose, time_cap=args.time_cap,
                                            max_level=args.max_level)
                     else:
                         sec = grasp_phase(world, store, trial, pose, category=category, max_level=args.max_level)
-                    dt = time.perf_counter() - t0
+                    dt, cpu = time.perf_counter() - t0, time.process_time() - c0
                     times.append(dt)
+                    cpus.append(cpu)
                     n += 1
                     wins += bool(sec["success"])
                     x0, y0 = pose.position[:2]
-                    print(f"{name:13s} ({x0:.3f},{y0:.3f},{yaw:.2f}) {dt:7.2f} s success={sec['success']} "
-                          f"type={sec.get('grasp_type')} {sec['reason'][:80]}", file=sys.stderr)
+                    samples = sum(e["samples"] for e in sec["tried"])
+                    lifts = sum(e["lifts"] for e in sec["tried"])
+                    counts.update(samples=samples, lifts=lifts)
+                    print(f"{name:13s} ({x0:.3f},{y0:.3f},{yaw:.2f}) {dt:7.2f} s (cpu {cpu:6.2f} s) "
+                          f"success={sec['success']} type={sec.get('grasp_type')} samples={samples} "
+                          f"lifts={lifts} {sec['reason'][:60]}", file=sys.stderr)
                     for entry in sec["tried"] if args.verbose else ():
                         print(f"    {entry['grasp_type']}: {entry['reason']}", file=sys.stderr)
                 work.update(world.stats)
             ok += wins
             print(f"  {name}: {wins}/{len(poses) if not args.direct else 1}", file=sys.stderr)
-    print(f"trials {n}, successes {ok}, median grasp time {statistics.median(times):.2f} s, "
-          f"physics steps {work['steps']}, simulation resets {work['resets']}", file=sys.stderr)
+    print(f"trials {n}, successes {ok}, median grasp time {statistics.median(times):.2f} s "
+          f"(cpu {statistics.median(cpus):.2f} s, total cpu {sum(cpus):.1f} s), "
+          f"physics steps {work['steps']}, simulation resets {work['resets']}, samples {counts['samples']}, "
+          f"lift tests {counts['lifts']}", file=sys.stderr)
     return 0
 
 
