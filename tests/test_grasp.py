@@ -529,3 +529,69 @@ def test_a_good_sample_that_fails_its_lift_does_not_skip_the_rest_of_its_batch(m
                         seed=0, mu=0.5, finger_torque=0.8, time_cap=None)
     assert out is None and seen == list(range(10)) and entry["lifts"] == 2
     assert lifted_on == [twin, twin]  # the lifts leave the planning World's state alone
+
+
+def test_the_reach_test_never_rules_out_a_pose_the_arm_reaches(trial):
+    """Forward kinematics of random arm configurations: every flange pose passes; poses beyond the
+    stretched arm, at the shoulder, or with the wrist bent past joint 6's limit do not."""
+    from pregrasp_cli.phases.grasp_reach import ArmReach
+
+    with open_world(trial) as world:
+        reach = ArmReach.of_world(world)
+        assert reach is not None and abs(reach.upper - 0.42) < 1e-4 and abs(reach.fore - 0.40) < 1e-4
+        assert abs(reach.wrist - 0.081) < 1e-4 and abs(reach.r_max - 0.82) < 1e-4
+        arm = world.arm_joint_names
+        limits = world.joint_limits(arm)
+        rng = np.random.default_rng(3)
+        for _ in range(300):
+            world.set_joints(dict(zip(arm, rng.uniform(limits[:, 0], limits[:, 1]).tolist())))
+            assert reach.reachable(world.link_pose(world.flange))
+        world.set_joints(dict(zip(arm, [0.0] * 7)))  # straight up: the flange 0.82 + 0.081 m above S
+        T = world.link_pose(world.flange)
+        assert abs(T[2, 3] - reach.shoulder[2] - 0.901) < 1e-3 and reach.reachable(T)
+        T_far = T.copy()
+        T_far[2, 3] += 0.03  # beyond the stretched arm
+        assert not reach.reachable(T_far)
+        T_in = np.eye(4)
+        T_in[:3, 3] = reach.shoulder + (0.0, 0.0, 0.081 + 0.2)  # wrist 0.2 m above S: the elbow cannot fold that far
+        assert not reach.reachable(T_in)
+        T_back = np.eye(4)  # the wrist 0.6 m out along +x, the flange pointing straight back at the shoulder
+        T_back[:3, :3] = np.array([[0, 0, -1], [0, 1, 0], [1, 0, 0]], dtype=float)
+        T_back[:3, 3] = reach.shoulder + (0.6, 0.0, 0.0) - 0.081 * T_back[:3, 2]
+        assert np.allclose(T_back[:3, 2], (-1.0, 0.0, 0.0))
+        assert not reach.reachable(T_back)  # the forearm would have to turn back by more than 120 deg
+
+
+def test_a_lift_stopped_early_says_whether_the_object_slid_or_turned():
+    from pregrasp_cli.phases import grasp_lift as GL
+
+    assert "moved 0.023 m" in GL.lift_verdict(0.023, np.radians(30.0), 0.02, aborted=True)
+    assert "stopped early" in GL.lift_verdict(0.023, 0.0, 0.02, aborted=True)
+    turned = GL.lift_verdict(0.004, np.radians(12.0), 0.02, aborted=True)
+    assert "turned 12.0 deg" in turned and "stopped early" in turned
+
+
+def test_link_distances_from_one_query_equal_a_query_per_link(trial):
+    from pregrasp_cli.phases.grasp import _setup
+    from pregrasp_cli.phases.grasp_sampling import GraspSampler
+    from pregrasp_cli.phases.poses import arm_ready
+
+    pose = assets.object_pose_on_table(trial.obj, trial.scene, 0.5, -0.2, 0.0)
+    with open_world(trial) as w:
+        body = _setup(w, trial, pose)
+        s = GraspSampler(w, body, pose, trial.obj.mesh.vertices, trial.obj.mesh.center_mass, 0.5, arm_ready(w),
+                         mesh=trial.obj.mesh)
+        rng = np.random.default_rng(2)
+        ready, hand = arm_ready(w).as_map(), w.hand_joint_names
+        limits = w.joint_limits(hand)
+        near = 0
+        for _ in range(20):
+            w.set_joints({n: ready[n] + rng.normal(0.0, 0.3) for n in w.arm_joint_names})
+            w.set_joints(dict(zip(hand, rng.uniform(limits[:, 0], limits[:, 1]).tolist())))
+            for limit, table in ((0.5, True), (0.05, True), (0.5, False)):
+                per_link = {n: min((c.distance for b in ((body, w.table) if table else (body,))
+                                    for c in w.closest_points(w.robot, b, limit, link_a=n)), default=limit)
+                            for n in s.hand_links}
+                assert s._link_distances(s.hand_links, limit, table) == per_link
+                near += sum(d < limit for d in per_link.values())
+        assert near > 0  # some links were within reach of the object or the table
