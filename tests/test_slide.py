@@ -344,3 +344,25 @@ def test_a_correction_follows_the_objects_own_overhang_not_only_the_polygon(scen
     assert check["d_region"] == 0.0 and check["off_band"] > 0.0
     assert extend(turned, 1.0) is None and len(planned) == 1  # a correction was planned (the stub refused it)
     assert planned[0][0] < -1e-3  # towards the edge (world -x): more of the turned ruler out
+
+
+def test_a_side_push_correction_runs_near_its_press_and_stops_just_inside_f():
+    square = [[0.4, -0.4], [0.6, -0.4], [0.6, 0.1], [0.4, 0.1]]
+    c = np.array([0.5, 0.15, 0.1])
+    # the first point 20 mm inside F on the way to a far target: y = 0.08, not the target's -0.3
+    g = sr.near_goal(square, c, [0.5, -0.3])
+    assert np.allclose(g, [0.5, 0.1 - sr.SIDE_CORRECT_DEPTH, 0.1], atol=0.012)
+    assert sr.inside(square, g[:2]) and sr.edge_distance(square, g[:2]) >= sr.SIDE_CORRECT_DEPTH - 1e-9
+    assert np.allclose(sr.near_goal(square, c, [0.5, 0.3]), [0.5, 0.3, 0.1])  # never inside: the goal itself
+    # a press along -y; a correction 40 mm across it (+x) and 10 mm along: the lateral part x1.5 (60 mm),
+    # the part along the press raised to 60 mm (45 deg)
+    press = np.array([0.0, -1.0, 0.0])
+    start = np.array([0.45, 0.0, 0.1])
+    bent = sr.side_correction(np.array([0.04, -0.01, 0.0]), press, start, square)
+    assert np.allclose(bent, [0.06, -0.06, 0.0])
+    lateral = np.linalg.norm(bent - (bent @ press) * press)
+    assert np.degrees(np.arctan2(lateral, bent @ press)) == pytest.approx(45.0)
+    # a correction along the press is kept as it is
+    assert np.allclose(sr.side_correction(np.array([0.0, -0.05, 0.0]), press, start, square), [0.0, -0.05, 0.0])
+    # bent out of F (x 0.63 > 0.6): the original shift
+    assert np.allclose(sr.side_correction(np.array([0.12, -0.01, 0.0]), press, start, square), [0.12, -0.01, 0.0])

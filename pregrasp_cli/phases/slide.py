@@ -245,7 +245,8 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
         if not path.success:
             continue
         times = sp.schedule(path.palm)
-        extend = _corrector(world, body, mesh, path, links, hand, reg, target, manip.constraints, seed + 97 * i)
+        extend = _corrector(world, body, mesh, path, links, hand, reg, target, manip.constraints, seed + 97 * i,
+                            press_dir=press_dir if side else None)
         # commanded as recorded (the palm poses through their pose dicts), so that verify replays this very push
         sim = sp.push(physics_world, mesh, mass, T0_recorded, [sp.as_recorded(T) for T in path.palm], times, hand,
                       press_dir, friction=friction, extend=extend, max_extensions=MAX_CORRECTIONS, gap=gap,
@@ -302,7 +303,8 @@ def slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, jo
     return section
 
 
-def _corrector(world, body: int, mesh, path, links, hand: dict, region: dict, target, constraints, rng_seed: int):
+def _corrector(world, body: int, mesh, path, links, hand: dict, region: dict, target, constraints, rng_seed: int,
+               press_dir=None):
     """The ``extend`` callback of :func:`slide_physics.push`: closed-loop corrections towards ``target``.
 
     When the simulated object is not inside F by at least :data:`CORRECT_MARGIN` (as
@@ -314,6 +316,14 @@ def _corrector(world, body: int, mesh, path, links, hand: dict, region: dict, ta
     returned, else None. At an overhang edge the target's x is re-aimed at :data:`EDGE_AIM` of the
     band for the object as it lies (its yaw, and so its extent across the edge, may differ from the
     planned one).
+
+    With ``press_dir`` (a side push's unit press direction) the correction runs at most
+    :data:`~slide_region.SIDE_CORRECT_ANGLE` off it (:func:`slide_region.side_correction`): a hand moving
+    across its own contact normal slides along the object's side instead of pushing it (the water jug:
+    a correction square to the press lost contact at once and left the object where it was); the
+    object follows only part of the motion across the press, so that part is scaled up. It aims only
+    :data:`~slide_region.SIDE_CORRECT_DEPTH` into F (:func:`slide_region.near_goal`), not at the far
+    target, whose long correction was often out of the arm's reach.
     """
     poly = np.asarray(region["polygon"])
 
@@ -330,6 +340,8 @@ def _corrector(world, body: int, mesh, path, links, hand: dict, region: dict, ta
         shift = np.array([goal[0] - c[0], goal[1] - c[1], 0.0])
         if np.linalg.norm(shift) < 1e-3:
             return None
+        if press_dir is not None:
+            shift = sr.side_correction(sr.near_goal(poly, c, goal) - c, press_dir, c, poly)
         world.set_joints(hand)
         world.set_joints(path.arm[-1], couple=False)
         steps = sp.motions(c, shift, 0.0, constraints)

@@ -39,6 +39,12 @@ IN_REGION_MARGIN = 0.002
 #: stops a few mm off its target, and edge grasps of a 30 cm ruler 20 mm from the flat F's end by the arm's
 #: base were mostly out of reach (start pose unreachable 208 times against 61 at 120 mm from it).
 EDGE_END_MARGIN = 0.04
+#: A side push's closed-loop correction runs at most this far off its press direction (rad), aims this
+#: far (m) into F and scales its share across the press by this gain (the water jug followed about 65%
+#: of a hand motion across the press): see ``slide._corrector``.
+SIDE_CORRECT_ANGLE = np.deg2rad(45.0)
+SIDE_CORRECT_DEPTH = 0.02
+SIDE_LATERAL_GAIN = 1.5
 
 
 def clip_convex(polygon, clip) -> np.ndarray:
@@ -286,3 +292,36 @@ def overhang_aim(region: dict, vertices_world, centroid, aim: float) -> float | 
     f = o_hi - aim * (o_hi - o_lo)
     # overhang f = (edge - x_min) / e: move the object by edge - f e - x_min
     return float(centroid[0] + region["edge_x"] - f * e - float(v[:, 0].min()))
+
+
+def near_goal(polygon, centroid, goal, depth: float | None = None, n: int = 40) -> np.ndarray:
+    """(3,) the first point on the segment from ``centroid`` (3,) to ``goal`` (2,) that lies ``depth`` (m,
+    default :data:`SIDE_CORRECT_DEPTH`) inside the convex (k, 2) ``polygon``; ``goal`` itself if none does."""
+    depth = SIDE_CORRECT_DEPTH if depth is None else depth
+    c = np.asarray(centroid, float)
+    g = np.array([goal[0], goal[1], c[2]], float)
+    poly = np.asarray(polygon, float)
+    for s in np.linspace(0.0, 1.0, n + 1):
+        q = c + s * (g - c)
+        if inside(poly, q[:2]) and edge_distance(poly, q[:2]) >= depth:
+            return q
+    return g
+
+
+def side_correction(shift, press_dir, centroid, polygon) -> np.ndarray:
+    """(3,) ``shift`` of a side push's correction bent towards the unit ``press_dir`` (see ``slide._corrector``).
+
+    Across the press the shift is scaled by :data:`SIDE_LATERAL_GAIN`; along it, it is at least the
+    lateral part over ``tan(SIDE_CORRECT_ANGLE)``. The original shift is kept when the bent one would
+    move the ``centroid`` (3,) out of the (k, 2) ``polygon``.
+    """
+    p = np.array([press_dir[0], press_dir[1], 0.0], float)
+    p /= max(float(np.linalg.norm(p)), 1e-12)
+    d = np.asarray(shift, float)
+    along = float(d @ p)
+    lat = SIDE_LATERAL_GAIN * (d - along * p)
+    along = max(along, float(np.linalg.norm(lat)) / np.tan(SIDE_CORRECT_ANGLE))
+    bent = lat + along * p
+    if not inside(np.asarray(polygon, float), np.asarray(centroid, float)[:2] + bent[:2]):
+        return d
+    return bent
