@@ -108,7 +108,7 @@ def test_an_edge_press_drags_the_tin_into_the_edge_region(scene, tin):
     assert sec["success"], sec["reason"]
 
 
-def test_a_hovering_press_is_lowered_onto_the_top(scene, tin):
+def test_a_hovering_press_is_lowered_onto_the_top(scene, tin, monkeypatch):
     with _tin_on_table(scene, tin) as (w, _, b, T0):
         joints = S.press_configuration(w, b, T0, tin.mesh)
         w.set_joints(joints)
@@ -118,8 +118,16 @@ def test_a_hovering_press_is_lowered_onto_the_top(scene, tin):
         T[2, 3] += 0.04
         assert w.arm_ik(palm, T, seed=w.get_joints(w.arm_joint_names), max_tries=3, rng=0, apply=True).success
         assert not w.link_contacts(links, b)  # 40 mm above the lid
+        gap = min(c.distance for c in w.closest_points(w.robot, b, ss.LOWER))
+        calls = []
+        real_ik = w.arm_ik
+        monkeypatch.setattr(w, "arm_ik", lambda *a, **k: calls.append(1) or real_ik(*a, **k))
         lowered = ss.lower_onto_top(w, b, links)
+        monkeypatch.setattr(w, "arm_ik", real_ik)
         assert lowered is not None
+        # the descent above the hand's distance to the lid (less the slack) is skipped: not one IK per 2 mm of 40 mm
+        assert 0.03 < gap < 0.045
+        assert len(calls) <= (ss.LOWER_SLACK + 0.004) / ss.RAISE_STEP + 2 < 0.04 / ss.RAISE_STEP
         assert any(c.normal[2] >= ss.MIN_UP for c in w.link_contacts(links, b).values())
         assert abs(w.link_pose(palm)[2, 3] - (T[2, 3] - 0.04)) < 0.005  # about where the press touched
         T[1, 3] -= 0.3  # beside the tin, 40 mm above its lid's height

@@ -28,6 +28,8 @@ MAX_EXTRA_DEPTH = 0.001  # m: a shifted configuration may penetrate the object a
 RAISE = 0.03  # m: the shifted hand is lowered from this high above the adapted one ...
 RAISE_STEP = 0.002  # m: ... in steps of this until a finger touches the top
 LOWER = 0.1  # m: a hand hovering over the object is lowered at most this far onto its top
+LOWER_SLACK = 0.01  # m: ... starting this much (the IK's position error and the contact tolerance) above the
+# height at which its nearest link would first reach the object
 
 
 def top_contact_offset(touching: dict, centroid_xy) -> np.ndarray | None:
@@ -125,9 +127,16 @@ def lower_onto_top(world, body: int, links: list[str], *, rng_seed: int = 0) -> 
     reaches the top without running into the object or the table (the robot is then back where it was).
     """
     start = world.get_joints()
+    near = world.closest_points(world.robot, body, LOWER)
+    if not near:  # no link within the lowering depth: none can reach the top
+        return None
+    # no link can touch before the hand has come down by its distance to the object (less the slack):
+    # the steps above that are skipped (each an arm IK solve; most of rank_candidates' time on a CD)
+    gap = max(0.0, min(c.distance for c in near) - LOWER_SLACK)
+    high = -RAISE_STEP * np.floor(gap / RAISE_STEP + 1e-9)
     T = world.link_pose(world.hand.palm_link)
     arm = world.get_joints(world.arm_joint_names)
-    if _lowered(world, body, links, T, arm, _depth(world, body), rng_seed, high=0.0, low=-LOWER):
+    if _lowered(world, body, links, T, arm, _depth(world, body), rng_seed, high=high, low=-LOWER):
         return world.get_joints()
     world.set_joints(start)
     return None
