@@ -277,6 +277,9 @@ def test_rank_candidates_puts_tipping_top_press_after_and_drops_no_contact_or_de
         press = S.press_configuration(w, b, T1, squat)
         assert press is not None
         assert S.candidate_ranks(w, [m, m], squat, 0.5, matrix_to_pose(T1), [away, press]) == [3, 0]
+        # enough=1: ranking stops at the first rank 0; later configurations are not looked at
+        assert S.candidate_ranks(w, [m] * 3, squat, 0.5, matrix_to_pose(T1), [away, press, away], enough=1) == [3, 0]
+        assert S.rank_candidates(w, [m] * 3, squat, 0.5, matrix_to_pose(T1), [press, away, press], first=1) == [0]
         # the arm trajectory home -> slide refuses a goal that penetrates the object deeper than
         # constants.CONTACT_END_TOLERANCE: such a start ranks with the contact-free ones
         deep = make_transform([0.6, -0.3, 0.745 + 0.02])  # the box 20 mm up into the pressing hand
@@ -366,3 +369,24 @@ def test_a_side_push_correction_runs_near_its_press_and_stops_just_inside_f():
     assert np.allclose(sr.side_correction(np.array([0.0, -0.05, 0.0]), press, start, square), [0.0, -0.05, 0.0])
     # bent out of F (x 0.63 > 0.6): the original shift
     assert np.allclose(sr.side_correction(np.array([0.12, -0.01, 0.0]), press, start, square), [0.12, -0.01, 0.0])
+
+
+def test_ranking_stops_once_enough_configurations_have_rank_0(monkeypatch):
+    ranks = [1, 0, 3, 0, 2, 0, 0, 1]
+    seen = []
+
+    def fake(world, manips, mesh, mass, pose, joints, friction=None, enough=None):
+        out = []
+        for r in ranks:
+            if enough is not None and out.count(0) >= enough:
+                break
+            out.append(r)
+        seen.append(len(out))
+        return out
+
+    monkeypatch.setattr(S, "candidate_ranks", fake)
+    full = S.rank_candidates(None, [], None, 0.0, None, [])
+    assert full == [1, 3, 5, 6, 0, 7, 4]  # rank 0 in the given order, then 1, then 2; rank 3 left out
+    assert S.rank_candidates(None, [], None, 0.0, None, [], first=3) == [1, 3, 5, 0, 4]
+    assert seen == [8, 6]
+    assert S.rank_candidates(None, [], None, 0.0, None, [], first=3)[:3] == full[:3]

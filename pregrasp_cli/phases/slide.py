@@ -393,17 +393,23 @@ def _push_height(verts, touching: dict, side: bool) -> float:
 
 
 def rank_candidates(world, manips: list, mesh, mass: float, pose_initial: Pose, joint_states: list,
-                    friction: float | None = None) -> list[int]:
-    """Indices of the contact configurations ``joint_states`` in the order to try them (:func:`candidate_ranks`)."""
-    ranks = candidate_ranks(world, manips, mesh, mass, pose_initial, joint_states, friction)
+                    friction: float | None = None, first: int | None = None) -> list[int]:
+    """Indices of the contact configurations ``joint_states`` in the order to try them (:func:`candidate_ranks`).
+
+    With ``first``, only the first ``first`` indices of the order are wanted: ranking stops once that
+    many configurations have rank 0 (ties keep the given order, so no later one could come before
+    them), and the rest are left out.
+    """
+    ranks = candidate_ranks(world, manips, mesh, mass, pose_initial, joint_states, friction, enough=first)
     order = sorted(range(len(ranks)), key=lambda i: ranks[i])
     kept = [i for i in order if ranks[i] < 3]
     return kept or order[:1]
 
 
 def candidate_ranks(world, manips: list, mesh, mass: float, pose_initial: Pose, joint_states: list,
-                    friction: float | None = None) -> list[int]:
-    """Rank 0 (best) .. 3 of each contact configuration in ``joint_states`` (JointState each).
+                    friction: float | None = None, enough: int | None = None) -> list[int]:
+    """Rank 0 (best) .. 3 of each contact configuration in ``joint_states`` (JointState each), in order;
+    with ``enough``, only up to the one that makes ``enough`` of rank 0 (a shorter list).
 
     Each configuration is checked kinematically towards the nearest point of its F (from the
     ``manips``): no finger contact is worst (rank 3, left out unless every one has it), and so is a
@@ -424,6 +430,8 @@ def candidate_ranks(world, manips: list, mesh, mass: float, pose_initial: Pose, 
     mu_t = float(world.scene.friction.object_table)
     ranks = []
     for manip, joints in zip(manips, joint_states):
+        if enough is not None and ranks.count(0) >= enough:
+            break
         world.set_joints(joints)
         touching = world.link_contacts(links, body)
         if not touching and lower_onto_top(world, body, links) is not None:  # a hovering press (see _slide)
@@ -505,7 +513,7 @@ def slide_plan(plan: dict[str, Any], world, physics_world, store, *, source: str
     spans = [d for d in distinct if fit(d[1], cands[d[0]].get("preshape"))[0]]
     distinct = spans or distinct
     order = rank_candidates(world, [d[1] for d in distinct], trial.obj.mesh, trial.obj.mass, trial.pose_initial,
-                            [d[2] for d in distinct], friction=trial.obj.spec.friction)
+                            [d[2] for d in distinct], friction=trial.obj.spec.friction, first=MAX_CANDIDATES)
     best = None
     for k, manip, joints in [distinct[i] for i in order[:MAX_CANDIDATES]]:
         section = slide(world, physics_world, manip, trial.obj.mesh, trial.obj.mass, trial.pose_initial, joints,
