@@ -277,6 +277,9 @@ def test_rank_candidates_puts_tipping_top_press_after_and_drops_no_contact_or_de
         press = S.press_configuration(w, b, T1, squat)
         assert press is not None
         assert S.candidate_ranks(w, [m, m], squat, 0.5, matrix_to_pose(T1), [away, press]) == [3, 0]
+        # enough=1: ranking stops at the first rank 0; later configurations are not looked at
+        assert S.candidate_ranks(w, [m] * 3, squat, 0.5, matrix_to_pose(T1), [away, press, away], enough=1) == [3, 0]
+        assert S.rank_candidates(w, [m] * 3, squat, 0.5, matrix_to_pose(T1), [press, away, press], first=1) == [0]
         # the arm trajectory home -> slide refuses a goal that penetrates the object deeper than
         # constants.CONTACT_END_TOLERANCE: such a start ranks with the contact-free ones
         deep = make_transform([0.6, -0.3, 0.745 + 0.02])  # the box 20 mm up into the pressing hand
@@ -344,3 +347,46 @@ def test_a_correction_follows_the_objects_own_overhang_not_only_the_polygon(scen
     assert check["d_region"] == 0.0 and check["off_band"] > 0.0
     assert extend(turned, 1.0) is None and len(planned) == 1  # a correction was planned (the stub refused it)
     assert planned[0][0] < -1e-3  # towards the edge (world -x): more of the turned ruler out
+
+
+def test_a_side_push_correction_runs_near_its_press_and_stops_just_inside_f():
+    square = [[0.4, -0.4], [0.6, -0.4], [0.6, 0.1], [0.4, 0.1]]
+    c = np.array([0.5, 0.15, 0.1])
+    # the first point 20 mm inside F on the way to a far target: y = 0.08, not the target's -0.3
+    g = sr.near_goal(square, c, [0.5, -0.3])
+    assert np.allclose(g, [0.5, 0.1 - sr.SIDE_CORRECT_DEPTH, 0.1], atol=0.012)
+    assert sr.inside(square, g[:2]) and sr.edge_distance(square, g[:2]) >= sr.SIDE_CORRECT_DEPTH - 1e-9
+    assert np.allclose(sr.near_goal(square, c, [0.5, 0.3]), [0.5, 0.3, 0.1])  # never inside: the goal itself
+    # a press along -y; a correction 40 mm across it (+x) and 10 mm along: the lateral part x1.5 (60 mm),
+    # the part along the press raised to 60 mm (45 deg)
+    press = np.array([0.0, -1.0, 0.0])
+    start = np.array([0.45, 0.0, 0.1])
+    bent = sr.side_correction(np.array([0.04, -0.01, 0.0]), press, start, square)
+    assert np.allclose(bent, [0.06, -0.06, 0.0])
+    lateral = np.linalg.norm(bent - (bent @ press) * press)
+    assert np.degrees(np.arctan2(lateral, bent @ press)) == pytest.approx(45.0)
+    # a correction along the press is kept as it is
+    assert np.allclose(sr.side_correction(np.array([0.0, -0.05, 0.0]), press, start, square), [0.0, -0.05, 0.0])
+    # bent out of F (x 0.63 > 0.6): the original shift
+    assert np.allclose(sr.side_correction(np.array([0.12, -0.01, 0.0]), press, start, square), [0.12, -0.01, 0.0])
+
+
+def test_ranking_stops_once_enough_configurations_have_rank_0(monkeypatch):
+    ranks = [1, 0, 3, 0, 2, 0, 0, 1]
+    seen = []
+
+    def fake(world, manips, mesh, mass, pose, joints, friction=None, enough=None):
+        out = []
+        for r in ranks:
+            if enough is not None and out.count(0) >= enough:
+                break
+            out.append(r)
+        seen.append(len(out))
+        return out
+
+    monkeypatch.setattr(S, "candidate_ranks", fake)
+    full = S.rank_candidates(None, [], None, 0.0, None, [])
+    assert full == [1, 3, 5, 6, 0, 7, 4]  # rank 0 in the given order, then 1, then 2; rank 3 left out
+    assert S.rank_candidates(None, [], None, 0.0, None, [], first=3) == [1, 3, 5, 0, 4]
+    assert seen == [8, 6]
+    assert S.rank_candidates(None, [], None, 0.0, None, [], first=3)[:3] == full[:3]

@@ -245,7 +245,8 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
         if not path.success:
             continue
         times = sp.schedule(path.palm)
-        extend = _corrector(world, body, mesh, path, links, hand, reg, target, manip.constraints, seed + 97 * i)
+        extend = _corrector(world, body, mesh, path, links, hand, reg, target, manip.constraints, seed + 97 * i,
+                            press_dir=press_dir if side else None)
         # commanded as recorded (the palm poses through their pose dicts), so that verify replays this very push
         sim = sp.push(physics_world, mesh, mass, T0_recorded, [sp.as_recorded(T) for T in path.palm], times, hand,
                       press_dir, friction=friction, extend=extend, max_extensions=MAX_CORRECTIONS, gap=gap,
@@ -302,7 +303,8 @@ def slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, jo
     return section
 
 
-def _corrector(world, body: int, mesh, path, links, hand: dict, region: dict, target, constraints, rng_seed: int):
+def _corrector(world, body: int, mesh, path, links, hand: dict, region: dict, target, constraints, rng_seed: int,
+               press_dir=None):
     """The ``extend`` callback of :func:`slide_physics.push`: closed-loop corrections towards ``target``.
 
     When the simulated object is not inside F by at least :data:`CORRECT_MARGIN` (as
@@ -314,6 +316,14 @@ def _corrector(world, body: int, mesh, path, links, hand: dict, region: dict, ta
     returned, else None. At an overhang edge the target's x is re-aimed at :data:`EDGE_AIM` of the
     band for the object as it lies (its yaw, and so its extent across the edge, may differ from the
     planned one).
+
+    With ``press_dir`` (a side push's unit press direction) the correction runs at most
+    :data:`~slide_region.SIDE_CORRECT_ANGLE` off it (:func:`slide_region.side_correction`): a hand moving
+    across its own contact normal slides along the object's side instead of pushing it (the water jug:
+    a correction square to the press lost contact at once and left the object where it was); the
+    object follows only part of the motion across the press, so that part is scaled up. It aims only
+    :data:`~slide_region.SIDE_CORRECT_DEPTH` into F (:func:`slide_region.near_goal`), not at the far
+    target, whose long correction was often out of the arm's reach.
     """
     poly = np.asarray(region["polygon"])
 
@@ -330,6 +340,8 @@ def _corrector(world, body: int, mesh, path, links, hand: dict, region: dict, ta
         shift = np.array([goal[0] - c[0], goal[1] - c[1], 0.0])
         if np.linalg.norm(shift) < 1e-3:
             return None
+        if press_dir is not None:
+            shift = sr.side_correction(sr.near_goal(poly, c, goal) - c, press_dir, c, poly)
         world.set_joints(hand)
         world.set_joints(path.arm[-1], couple=False)
         steps = sp.motions(c, shift, 0.0, constraints)
@@ -381,17 +393,23 @@ def _push_height(verts, touching: dict, side: bool) -> float:
 
 
 def rank_candidates(world, manips: list, mesh, mass: float, pose_initial: Pose, joint_states: list,
-                    friction: float | None = None) -> list[int]:
-    """Indices of the contact configurations ``joint_states`` in the order to try them (:func:`candidate_ranks`)."""
-    ranks = candidate_ranks(world, manips, mesh, mass, pose_initial, joint_states, friction)
+                    friction: float | None = None, first: int | None = None) -> list[int]:
+    """Indices of the contact configurations ``joint_states`` in the order to try them (:func:`candidate_ranks`).
+
+    With ``first``, only the first ``first`` indices of the order are wanted: ranking stops once that
+    many configurations have rank 0 (ties keep the given order, so no later one could come before
+    them), and the rest are left out.
+    """
+    ranks = candidate_ranks(world, manips, mesh, mass, pose_initial, joint_states, friction, enough=first)
     order = sorted(range(len(ranks)), key=lambda i: ranks[i])
     kept = [i for i in order if ranks[i] < 3]
     return kept or order[:1]
 
 
 def candidate_ranks(world, manips: list, mesh, mass: float, pose_initial: Pose, joint_states: list,
-                    friction: float | None = None) -> list[int]:
-    """Rank 0 (best) .. 3 of each contact configuration in ``joint_states`` (JointState each).
+                    friction: float | None = None, enough: int | None = None) -> list[int]:
+    """Rank 0 (best) .. 3 of each contact configuration in ``joint_states`` (JointState each), in order;
+    with ``enough``, only up to the one that makes ``enough`` of rank 0 (a shorter list).
 
     Each configuration is checked kinematically towards the nearest point of its F (from the
     ``manips``): no finger contact is worst (rank 3, left out unless every one has it), and so is a
@@ -412,6 +430,8 @@ def candidate_ranks(world, manips: list, mesh, mass: float, pose_initial: Pose, 
     mu_t = float(world.scene.friction.object_table)
     ranks = []
     for manip, joints in zip(manips, joint_states):
+        if enough is not None and ranks.count(0) >= enough:
+            break
         world.set_joints(joints)
         touching = world.link_contacts(links, body)
         if not touching and lower_onto_top(world, body, links) is not None:  # a hovering press (see _slide)
@@ -493,7 +513,7 @@ def slide_plan(plan: dict[str, Any], world, physics_world, store, *, source: str
     spans = [d for d in distinct if fit(d[1], cands[d[0]].get("preshape"))[0]]
     distinct = spans or distinct
     order = rank_candidates(world, [d[1] for d in distinct], trial.obj.mesh, trial.obj.mass, trial.pose_initial,
-                            [d[2] for d in distinct], friction=trial.obj.spec.friction)
+                            [d[2] for d in distinct], friction=trial.obj.spec.friction, first=MAX_CANDIDATES)
     best = None
     for k, manip, joints in [distinct[i] for i in order[:MAX_CANDIDATES]]:
         section = slide(world, physics_world, manip, trial.obj.mesh, trial.obj.mass, trial.pose_initial, joints,
