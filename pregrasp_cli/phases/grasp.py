@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from pregrasp_cli.errors import InputError
-from pregrasp_cli.geometry import matrix_to_pose, region_polygon_world
+from pregrasp_cli.geometry import matrix_to_pose, pose_to_matrix, region_polygon_world
 from pregrasp_cli.model import GraspType, Pose
 from pregrasp_cli.phases.context import Trial
 from pregrasp_cli.phases.grasp_lift import FINGER_TORQUE, lift_test
@@ -53,21 +53,23 @@ def _point_in_polygon(x: float, y: float, poly) -> bool:
 
 
 def feasible_grasp_types(store, category: str, preshape: str | None, object_xy,
-                         base_pose: Pose | None = None) -> tuple[list[str], str]:
+                         base_pose: Pose | None = None, reached: str | None = None) -> tuple[list[str], str]:
     """``G_F`` (Eq. 6) and how it was found.
 
     The grasp types the preshape allows (all of the category's, without a preshape) that a
     manipulation of the category lists as feasible in its final region, taking the manipulations
-    whose region (robot frame = world frame for the default scene) contains ``object_xy`` first;
-    when no region contains the object, every manipulation's list is used.
+    whose region (robot frame = world frame for the default scene) contains ``object_xy`` (the
+    mesh centroid, as F is tested) first, together with ``reached``: the manipulation whose F the
+    slide reached (its F is the template region clipped and fitted to the object, which the raw
+    template polygon need not contain); when no region holds the object, every manipulation's list.
     """
     manips = store.manipulations(category)
     allowed = None
     if preshape is not None:
         allowed = list(store.get("preshape", preshape).grasp_types)
     base = base_pose if base_pose is not None else Pose((0.0, 0.0, 0.0))
-    holding = [m for m in manips if _point_in_polygon(float(object_xy[0]), float(object_xy[1]),
-                                                      region_polygon_world(m.final_region, base))]
+    holding = [m for m in manips if m.name == reached or _point_in_polygon(
+        float(object_xy[0]), float(object_xy[1]), region_polygon_world(m.final_region, base))]
     used = holding or manips
     in_f = list(dict.fromkeys(g for m in used for g in m.grasp_types))
     names = [g for g in (allowed if allowed is not None else in_f) if g in in_f]
@@ -224,10 +226,15 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
 
 def grasp_phase(world, store, trial: Trial, object_pose: Pose, *, category: str, preshape: str | None = None,
                 seed: int = 0, mu: float = DEFAULT_MU, finger_torque: float = FINGER_TORQUE,
-                max_level: int = MAX_LEVEL) -> dict[str, Any]:
-    """The context grasp planner: ``G_F`` of ``preshape`` at ``object_pose``, ranked by the templates' order."""
-    names, how = feasible_grasp_types(store, category, preshape, object_pose.position[:2],
-                                      trial.scene.robot.base_pose)
+                max_level: int = MAX_LEVEL, reached: str | None = None) -> dict[str, Any]:
+    """The context grasp planner: ``G_F`` of ``preshape`` at ``object_pose``, ranked by the templates' order.
+
+    ``reached`` names the manipulation whose final region the slide brought the object into.
+    """
+    T = pose_to_matrix(object_pose)
+    centroid = T[:3, :3] @ np.asarray(trial.obj.mesh.centroid, dtype=float) + T[:3, 3]
+    names, how = feasible_grasp_types(store, category, preshape, centroid[:2], trial.scene.robot.base_pose,
+                                      reached=reached)
     if not names:
         return {"success": False, "reason": f"G_F is empty ({how})", "grasp_types": [], "tried": [],
                 "grasp_types_source": how, "mode": "context", "force_closure": False, "grasp_type": None}
@@ -303,8 +310,9 @@ def grasp_plan(plan: dict[str, Any], source: str, world, store, trial: Trial, *,
     k = slide.get("candidate", 0) if isinstance(slide.get("candidate"), int) else 0
     preshape = candidates[k].get("preshape") if k < len(candidates) else None
     t0 = time.perf_counter()
+    reached = slide.get("manipulation") if slide.get("in_final_region") is True else None
     section = grasp_phase(world, store, trial, pose, category=_category_of(plan, source), preshape=preshape,
-                          seed=int(plan.get("seed", 0) if seed is None else seed), **options)
+                          seed=int(plan.get("seed", 0) if seed is None else seed), reached=reached, **options)
     section["in_final_region"] = slide.get("in_final_region")
     return finish_grasp_plan(plan, section, time.perf_counter() - t0)
 
@@ -325,7 +333,6 @@ def strategy_section(obj, object_pose: Pose, hand, strategy: str, *, table_heigh
     planned contacts with :func:`pregrasp_cli.quality.evaluate_grasp` (no lift test: the
     strategy planner is kinematic). ``success`` needs a planned grasp with force closure.
     """
-    from pregrasp_cli.geometry import pose_to_matrix
     from pregrasp_cli.strategies import plan_strategy  # same layer as quality, below phases
 
     T = pose_to_matrix(object_pose)
