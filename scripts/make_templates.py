@@ -420,8 +420,12 @@ def grasp_types() -> list[GraspType]:
               hand(ff=(0.0, 1.1, 1.0), mf=(0.0, 1.1, 1.0), rf=(0.0, 1.1, 1.0), lf=(0.3, 0.0, 1.1, 1.0),
                    th=(0.6, 1.2, 0.0, 0.4, 0.6)),
               (-1.0, 0.0, 0.0), ["heavy_box_slide_to_body", "heavy_box_slide_to_edge", *reach, "cylinder_slide_to_edge"],
+              # only the thumb squeezes, the fingers hold where they touched: at the table edge the four
+              # fingers' squeeze (about 55 N down and inland on the top) tipped a heavy box 9-17 deg on the
+              # table before the lift and it slipped 2-3 cm; the thumb alone pinches it against them
               "Fingers over the top and thumb on the far face of a box or around a cylinder, palm in contact; "
-              "at the table edge the thumb goes under the overhang. Lifts: light_box, heavy_box, cylinder."),
+              "at the table edge the thumb goes under the overhang. Only the thumb squeezes: the fingers hold "
+              "where they touched. Lifts: light_box, heavy_box, cylinder.", squeeze=("th",)),
         grasp("power_sphere", "cylinder", f"{FEIX}: Power Sphere; {CUTKOSKY}: power sphere", "power",
               hand(ff=SPREAD + (0.3, 0.3), mf=(0.0, 0.3, 0.3), rf=SPREAD + (0.3, 0.3), lf=LF_SPREAD + (0.3, 0.3),
                    th=wide_thumb),

@@ -92,18 +92,30 @@ class LiftResult:
                 "reason": self.reason}
 
 
-def squeeze_targets(grasp: GraspType, joints: JointState, hand_joints, fingers=()) -> dict[str, float]:
+def squeeze_targets(grasp: GraspType, joints: JointState, hand_joints, fingers=(),
+                    upside_down: bool = False) -> dict[str, float]:
     """Hand joint targets ``SQUEEZE`` rad beyond the grasp joints, along open -> closed; the joints
     of digits outside ``grasp.squeeze`` (when it names any; ``fingers``: the hand's FingerSpecs)
-    hold the grasp configuration."""
+    hold the grasp configuration. ``upside_down`` (the thumb on top, :func:`thumb_on_top`): every
+    digit squeezes (the fingers under an overhang push it up, the thumb presses on its top)."""
     q = joints.as_map()
     q_open, q_closed = grasp.joints_open.as_map(), grasp.joints_closed.as_map()
-    held = {j for f in fingers if grasp.squeeze and f.name not in grasp.squeeze for j in f.joints}
+    named = set() if upside_down else set(grasp.squeeze)
+    held = {j for f in fingers if named and f.name not in named for j in f.joints}
     out = {}
     for n in hand_joints:
         direction = 0.0 if n in held else np.sign(q_closed.get(n, q[n]) - q_open.get(n, q[n]))
         out[n] = q[n] + SQUEEZE * direction
     return out
+
+
+def thumb_on_top(world, fingers) -> bool:
+    """Whether the thumb's tip lies above the other tips, the line between them within 45 deg of
+    vertical (a hand turned thumb up: its fingers are the digits under the object)."""
+    tips = world.tip_positions()
+    thumb = next(f.name for f in fingers if f.role == "thumb")
+    d = np.mean([p for n, p in tips.items() if n != thumb], axis=0) - tips[thumb]
+    return bool(-d[2] > np.cos(np.radians(45.0)) * np.linalg.norm(d))
 
 
 def hand_links(world) -> list[int]:
@@ -228,7 +240,9 @@ def _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finge
     palm = world.hand.palm_link
     arm, hand = world.arm_joint_names, world.hand_joint_names
     world.drive_joints(q_arm0, ARM_FORCE)
-    world.drive_joints(squeeze_targets(grasp, joints, hand, world.hand.fingers), torque_bounds(hand, finger_torque))
+    fingers = world.hand.fingers
+    targets = squeeze_targets(grasp, joints, hand, fingers, upside_down=thumb_on_top(world, fingers))
+    world.drive_joints(targets, torque_bounds(hand, finger_torque))
     world.step(int(round(SQUEEZE_TIME / TIME_STEP)))
     T_obj_start = pose_to_matrix(world.object_pose(body))
     T_palm_obj0 = invert(world.link_pose(palm)) @ T_obj_start

@@ -23,6 +23,7 @@ final_regions: [heavy_box_slide_to_body, heavy_box_slide_to_edge, light_box_slid
   cylinder_slide_to_edge]
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
 description: 'Fingers over the top and thumb on the far face of a box or around a cylinder, palm in contact;
-  at the table edge the thumb goes under the overhang. Lifts: light_box, heavy_box, cylinder.'
+  at the table edge the thumb goes under the overhang. Only the thumb squeezes: the fingers hold where
+  they touched. Lifts: light_box, heavy_box, cylinder.'
 hand_approach: palm
-squeeze: []
+squeeze: [th]

@@ -1,0 +1,81 @@
+"""Edge grasps that survive the lift: which digits squeeze in the lift test, and a heavy box at the edge."""
+
+from __future__ import annotations
+
+import sys
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from pregrasp_cli import assets, constants
+from pregrasp_cli.phases.context import make_trial, open_world
+from pregrasp_cli.phases.grasp_lift import squeeze_targets, thumb_on_top
+from pregrasp_cli.store import TemplateStore
+
+
+@pytest.fixture
+def store(tmp_env):
+    with TemplateStore.open(tmp_env["PREGRASP_DB"], seed=True) as s:
+        yield s
+
+
+def _fingers():
+    digits = [("th", "thumb", ("rh_THJ5", "rh_THJ4", "rh_THJ3", "rh_THJ2", "rh_THJ1")),
+              ("ff", "finger", ("rh_FFJ4", "rh_FFJ3", "rh_FFJ2", "rh_FFJ1")),
+              ("mf", "finger", ("rh_MFJ4", "rh_MFJ3", "rh_MFJ2", "rh_MFJ1")),
+              ("rf", "finger", ("rh_RFJ4", "rh_RFJ3", "rh_RFJ2", "rh_RFJ1")),
+              ("lf", "finger", ("rh_LFJ5", "rh_LFJ4", "rh_LFJ3", "rh_LFJ2", "rh_LFJ1"))]
+    return [SimpleNamespace(name=n, role=r, joints=j) for n, r, j in digits]
+
+
+def test_the_medium_wrap_squeezes_with_the_thumb_only_unless_the_hand_is_thumb_up(store):
+    from pregrasp_cli.phases.grasp_lift import SQUEEZE
+
+    wrap = store.grasp_types(["medium_wrap"])[0]
+    assert wrap.squeeze == ("th",)
+    joints = wrap.joints_open  # any grasp configuration: the targets are relative to it
+    q = joints.as_map()
+    fingers = _fingers()
+    thumb_joints = set(fingers[0].joints)
+    up = squeeze_targets(wrap, joints, list(q), fingers)
+    down = squeeze_targets(wrap, joints, list(q), fingers, upside_down=True)
+    closed = wrap.joints_closed.as_map()
+    for n in q:
+        moves = abs(np.sign(closed[n] - q[n])) * SQUEEZE
+        # thumb under the object: only the thumb squeezes, the fingers hold where they touched
+        assert up[n] == pytest.approx(q[n] + (np.sign(closed[n] - q[n]) * SQUEEZE if n in thumb_joints else 0.0))
+        # thumb on top: every digit squeezes (the fingers push up from under the overhang)
+        assert abs(down[n] - q[n]) == pytest.approx(moves)
+    assert any(up[n] != down[n] for n in q if n not in thumb_joints)
+
+
+@pytest.mark.parametrize("thumb_z,expected", [(0.10, True), (-0.10, False), (0.0, False), (0.03, False)])
+def test_thumb_on_top_needs_the_thumb_well_above_the_fingertips(thumb_z, expected):
+    tips = {"th": np.array([0.0, 0.0, thumb_z]), "ff": np.array([0.05, 0.02, 0.0]),
+            "mf": np.array([0.05, 0.0, 0.0]), "rf": np.array([0.05, -0.02, 0.0]), "lf": np.array([0.05, -0.04, 0.0])}
+    world = SimpleNamespace(tip_positions=lambda: tips)
+    assert thumb_on_top(world, _fingers()) is expected
+
+
+def test_a_food_box_over_the_table_edge_is_wrapped_and_lifted(store):
+    """The 0.8 kg food box a third over the edge (bench_grasp's second pose): the fingers' squeeze on its top
+    tipped it 14-17 deg on the table and every lift slipped 2-3 cm; with the thumb alone squeezing it holds."""
+    from pregrasp_cli.phases.grasp import plan_types
+
+    sys.path.insert(0, str(constants.REPO_ROOT / "benchmarks"))
+    from bench_grasp import place
+
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    trial = make_trial(assets.load_object(constants.BUNDLED_OBJECTS / "food_box.obj"), scene)
+    pose = place(trial.obj, scene, 0.0, -0.47, 0.0, 0.33)
+    world = open_world(trial)
+    try:
+        section = plan_types(world, trial, pose, store.grasp_types(["medium_wrap"]), max_level=0)
+    finally:
+        world.close()
+    assert section["success"] is True and section["grasp_type"] == "medium_wrap"
+    lift = section["lift_test"]
+    assert lift["passed"] and lift["object_displacement"] < 0.01 and lift["object_rise"] > 0.09
+    thumb = [c for c in section["contacts"] if c["link"].startswith("rh_th")]
+    assert thumb and min(c["normal"][2] for c in thumb) < -0.5  # the thumb is under the overhang
