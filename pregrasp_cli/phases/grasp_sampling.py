@@ -354,8 +354,8 @@ class GraspSampler(FingerClosing):
         extent = float(np.abs(R_c.T @ third) @ self.canonical.dims)
         point = self.box_center.copy()
         if grasp.hand_approach == "fingers":
-            if self.edge_normal is not None:  # the thumb's closed tip under the middle of the overhang,
-                n = self.edge_normal  # clear of the table's edge face by the tip's radius
+            if self.edge_normal is not None:  # the thumb's closed tip under the overhang as near the
+                n = self.edge_normal  # centre of mass as it can: clear of the table's edge face by its radius
                 point = self.overhang_centre.copy()
                 r = self.world.hand.tip_radius
                 clear = self.edge_line + r + 0.001
@@ -363,9 +363,11 @@ class GraspSampler(FingerClosing):
                     # fingers outwards from the table: the thumb's joints behind the centre, which close
                     # down past the top, must clear the edge face as well
                     clear = max(clear, self.edge_line + fr.heel + r)
-                    chord = chord_midpoint(self.vertices_world, n, clear)
-                    if chord is not None:
-                        point[:2] = chord
+                # at the overhang's middle the ruler, held ~10 cm from its centre of mass, turned 11-34 deg
+                # or slipped 13-57 mm in the hand in every lift; next to the edge it held
+                chord = chord_midpoint(self.vertices_world, n, clear)
+                if chord is not None:
+                    point[:2] = chord
                 point = point + n * max(0.0, clear - point @ n)
         elif abs(d[2]) < 0.7:  # from the side: aim at the near part (the overhang at a table edge)
             point = point - d * self.near_part(d)
