@@ -65,13 +65,13 @@ class ArmReach:
             for k in range(PROBES):
                 q = np.zeros(7) if k == 0 else rng.uniform(limits[:, 0], limits[:, 1])
                 world.set_joints(dict(zip(arm, q.tolist())))
-                rows.append((q, [world.link_pose(n) for n in links]))
+                rows.append((q, [world.link_pose(n) for n in links] + [world.link_pose(world.flange)]))
         finally:
             world.set_joints(keep)
         S = [T[1][:3, 3] for _, T in rows]
         E = [T[3][:3, 3] for _, T in rows]
         W = [T[5][:3, 3] for _, T in rows]
-        F = [(T[6][:3, 3], T[6][:3, :3]) for _, T in rows]
+        F = [(T[7][:3, 3], T[7][:3, :3]) for _, T in rows]  # the flange the samplers test (world.flange)
         a = float(np.linalg.norm(E[0] - S[0]))
         b = float(np.linalg.norm(W[0] - E[0]))
         v = F[0][1].T @ (F[0][0] - W[0])
@@ -110,16 +110,27 @@ class ArmReach:
             return True
         n = sw / dist
         a, b = self.upper, self.fore
-        # the swivel circle: centre S + x n, radius r (clamped: within the slack the arm is straight)
-        x = float(np.clip((a * a - b * b + dist * dist) / (2 * dist), -a, a))
-        r = float(np.sqrt(max(a * a - x * x, 0.0)))
+        # The swivel circle: centre S + x n, radius r, with x = (a^2 - b^2 + D^2) / 2D for |SW| = D.
+        # An IK solution may put the wrist anywhere within the slack of w, so D spans
+        # [dist - slack, dist + slack]; near a stretched arm r changes fast with D (9 mm of D take r
+        # from 61 mm to 0), so both tests bound their maximum over that window, not at D = dist:
+        # x and y = D - x over the window's ends (and their turning points), r by the smallest |x|.
+        lo, hi = max(dist - self.slack, 1e-9), dist + self.slack
+        ds = [lo, hi] + [t for t in (np.sqrt(abs(a * a - b * b)),) if lo < t < hi]
+        xs = [float(np.clip((a * a - b * b + t * t) / (2 * t), -a, a)) for t in ds]
+        ys = [t - x for t, x in zip(ds, xs)]
+        x_near = 0.0 if min(xs) <= 0.0 <= max(xs) else min(abs(v) for v in xs)
+        r = float(np.sqrt(max(a * a - x_near * x_near, 0.0)))
         # joint 2: some elbow with angle(E - S, axis1) <= max2  <=>  max over the circle of
         # (E - S) . axis1 >= a cos(max2); (E - S) = x n + r (circle), the max is x n.axis1 + r |axis1 perp n|
         u = self.axis1
-        best2 = x * float(n @ u) + r * float(np.linalg.norm(u - (n @ u) * n))
-        # joint 6: angle(W - E, z) <= max6; W - E = (dist - x) n - r (circle)
-        best6 = (dist - x) * float(n @ z) + r * float(np.linalg.norm(z - (n @ z) * n))
-        tol = self.slack / min(a, b) + constants.IK_ORIENTATION_TOLERANCE  # rad of slack on each angle
+        c2 = float(n @ u)
+        best2 = max(x * c2 for x in xs) + r * float(np.linalg.norm(u - c2 * n))
+        # joint 6: angle(W - E, z) <= max6; W - E = y n - r (circle)
+        c6 = float(n @ z)
+        best6 = max(y * c6 for y in ys) + r * float(np.linalg.norm(z - c6 * n))
+        # rad of slack on each angle: the IK's orientation error, and how far n turns within the slack
+        tol = self.slack / min(a, b) + self.slack / lo + constants.IK_ORIENTATION_TOLERANCE
         return (best2 >= a * np.cos(min(self.max2 + tol, np.pi)) - self.slack
                 and best6 >= b * np.cos(min(self.max6 + tol, np.pi)) - self.slack)
 
