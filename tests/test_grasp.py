@@ -573,6 +573,39 @@ def test_the_reach_test_never_rules_out_a_pose_the_arm_reaches(trial):
         assert not reach.reachable(T_back)  # the forearm would have to turn back by more than 120 deg
 
 
+def _turn(axis, angle: float) -> np.ndarray:
+    k = np.asarray(axis, float) / np.linalg.norm(axis)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def test_the_reach_test_keeps_poses_within_the_ik_tolerances_of_a_stretched_arm():
+    """Near the stretched arm the swivel circle's radius changes fast with the wrist distance: a pose
+    5 mm and 3 deg (the IK's tolerances) off a reachable one with joint 2 at its limit was ruled out
+    when joints 2 and 6 were tested at the exact distance only (review of ea76c37)."""
+    from pregrasp_cli.phases.grasp_reach import REACH_SLACK, ArmReach
+
+    a, b, d, lim = 0.42, 0.40, 0.081, np.radians(120.0)
+    slack = constants.IK_POSITION_TOLERANCE + d * constants.IK_ORIENTATION_TOLERANCE + REACH_SLACK
+    reach = ArmReach(np.zeros(3), np.array([0.0, 0.0, 1.0]), a, b, d,
+                     float(np.sqrt(a * a + b * b + 2 * a * b * np.cos(lim))), a + b, float(lim), float(lim), slack)
+    for dist in np.linspace(0.80, 0.8199, 40):
+        x = (a * a - b * b + dist * dist) / (2 * dist)
+        r = np.sqrt(a * a - x * x)
+        phis = np.linspace(0.0, np.pi, 20001)  # the wrist direction whose highest elbow has q2 = 120 deg
+        phi = phis[np.argmin(abs(x * np.cos(phis) + r * np.sin(phis) - a * np.cos(lim)))]
+        n = np.array([np.sin(phi), 0.0, np.cos(phi)])
+        z = np.array([0.0, 1.0, 0.0])  # the flange axis square to the forearm's line: q6 = 90 deg
+        T = np.eye(4)
+        T[:3, :3] = np.column_stack([n, np.cross(z, n), z])
+        T[:3, 3] = dist * n + d * z
+        assert reach.reachable(T)
+        off = T.copy()  # within the IK tolerances of T: 5 mm out, the flange axis turned 3 deg
+        off[:3, :3] = _turn(np.cross(z, -n), 0.999 * constants.IK_ORIENTATION_TOLERANCE) @ T[:3, :3]
+        off[:3, 3] += 0.999 * constants.IK_POSITION_TOLERANCE * n
+        assert reach.reachable(off), dist
+
+
 def test_a_lift_stopped_early_says_whether_the_object_slid_or_turned():
     from pregrasp_cli.phases import grasp_lift as GL
 
@@ -606,3 +639,24 @@ def test_link_distances_from_one_query_equal_a_query_per_link(trial):
                 assert s._link_distances(s.hand_links, limit, table) == per_link
                 near += sum(d < limit for d in per_link.values())
         assert near > 0  # some links were within reach of the object or the table
+
+
+def test_thumb_on_top_is_false_without_a_thumb_or_without_other_digits():
+    from types import SimpleNamespace
+
+    from pregrasp_cli.phases.grasp_lift import thumb_on_top
+
+    class Tips:
+        def __init__(self, tips):
+            self.tips = tips
+
+        def tip_positions(self):
+            return self.tips
+
+    f = lambda name, role: SimpleNamespace(name=name, role=role)  # noqa: E731
+    up = Tips({"th": np.array([0.0, 0.0, 0.10]), "ff": np.array([0.0, 0.0, 0.0])})
+    assert thumb_on_top(up, [f("th", "thumb"), f("ff", "finger")])
+    assert not thumb_on_top(Tips({"th": np.zeros(3), "ff": np.array([0.0, 0.0, 0.1])}),
+                            [f("th", "thumb"), f("ff", "finger")])
+    assert not thumb_on_top(Tips({"a": np.zeros(3), "b": np.ones(3)}), [f("a", "finger"), f("b", "finger")])
+    assert not thumb_on_top(Tips({"th": np.zeros(3)}), [f("th", "thumb")])
