@@ -342,6 +342,11 @@ def _corrector(world, body: int, mesh, path, links, hand: dict, region: dict, ta
             return None
         if press_dir is not None:
             shift = sr.side_correction(sr.near_goal(poly, c, goal) - c, press_dir, c, poly)
+            # near_goal gives the centroid itself when it already lies deep enough in F (an object off
+            # only its overhang band), and a shift against the press pulls the fingers off the side:
+            # neither is a correction, only a hold in place that uses up MAX_CORRECTIONS
+            if np.linalg.norm(shift) < 1e-3 or float(shift[:2] @ np.asarray(press_dir, float)[:2]) <= 0.0:
+                return None
         world.set_joints(hand)
         world.set_joints(path.arm[-1], couple=False)
         steps = sp.motions(c, shift, 0.0, constraints)
