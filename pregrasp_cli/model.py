@@ -346,7 +346,9 @@ class GraspType(Record):
     in along its extended fingers, as under the overhang of a flat object at the table edge).
     ``squeeze`` names the digits that squeeze in the lift test (empty: every digit); the others
     hold their contact configuration, as the fingers lying on a flat object do while the thumb
-    presses it up against them.
+    presses it up against them. When the hand is turned thumb-up (the thumb's tip above the others,
+    ``grasp_lift.thumb_on_top``) every digit squeezes, whatever ``squeeze`` names: the fingers are
+    then the digits under the object.
     """
 
     name: str

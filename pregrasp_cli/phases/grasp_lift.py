@@ -7,8 +7,9 @@ configuration, with a force limit = the torque bound), the arm lifts the palm by
 along world z (joint-space interpolation between two IK solutions, position control) and holds for
 ``HOLD_TIME``. The test passes when, in the palm frame, the object's centre of mass moved less
 than ``MAX_DISPLACEMENT`` and the object turned less than ``MAX_ROTATION`` from the end of the
-squeeze to the end of the hold, and the object rose (a check every ``CHECK_EVERY`` steps ends a
-test early once the object has clearly left its pose in the hand).
+squeeze to the end of the hold, and the object rose. A check every ``CHECK_EVERY`` steps of the lift
+and hold ends the test, failed, as soon as the object slipped more than ``ABORT_DISPLACEMENT`` or
+turned more than ``ABORT_ROTATION`` (twice the final bounds) in the hand.
 During squeeze and lift the hand links and the object use anchored (static) friction
 (:func:`grasp_contact_model`, ``sim/contact.py``); the friction coefficients stay the scene's, and
 the contact model is undone afterwards so that the World's other users see the default one.
@@ -69,12 +70,13 @@ TIP_SPINNING = 0.0
 LIFT_PROFILE = "linear"
 CHECK_EVERY = 24  # steps between slip checks
 #: The test stops early (and fails) at a check past either bound: a slip of twice MAX_DISPLACEMENT
-#: or a turn past MAX_ROTATION. Traced on 663 lifts of bench_grasp (all 8 objects, 24-step checks):
-#: of the 125 that held, the largest slip at a check was 18 mm (8 of them passed 1 cm on the way and
-#: settled back below it, so 1 cm would be wrong) and the largest turn 9.6 deg (never above the
-#: final bound); stopping at the turn as well cut the steps after the squeeze from 92208 to 77088.
-#: The turn bound is twice MAX_ROTATION like the slip's: the ruler's edge pinch with the thumb next to
-#: the table edge (tests/test_grasp_edge.py) turns past 10 deg during the lift and settles back within it.
+#: or a turn of twice MAX_ROTATION, so a lift that leaves its pose that far on the way fails even if
+#: it would settle back. Traced on 663 lifts of bench_grasp at ee122c8 (all 8 objects, 24-step checks,
+#: the turn bound then MAX_ROTATION): of the 125 that held, the largest slip at a check was 18 mm (8 of
+#: them passed 1 cm on the way and settled back below it, so 1 cm would be wrong) and the largest turn
+#: 9.6 deg; stopping at the turn cut the steps after the squeeze from 92208 to 77088. The turn bound is
+#: twice MAX_ROTATION since: the ruler's edge pinch with the thumb next to the table edge
+#: (tests/test_grasp_edge.py) turns past 10 deg during the lift and settles back within it.
 ABORT_DISPLACEMENT = 2 * MAX_DISPLACEMENT
 ABORT_ROTATION = 2 * MAX_ROTATION
 
@@ -122,8 +124,11 @@ def thumb_on_top(world, fingers) -> bool:
     """Whether the thumb's tip lies above the other tips, the line between them within 45 deg of
     vertical (a hand turned thumb up: its fingers are the digits under the object)."""
     tips = world.tip_positions()
-    thumb = next(f.name for f in fingers if f.role == "thumb")
-    d = np.mean([p for n, p in tips.items() if n != thumb], axis=0) - tips[thumb]
+    thumb = next((f.name for f in fingers if f.role == "thumb"), None)
+    others = [p for n, p in tips.items() if n != thumb]
+    if thumb not in tips or not others:  # a hand without a thumb, or a thumb alone
+        return False
+    d = np.mean(others, axis=0) - tips[thumb]
     return bool(-d[2] > np.cos(np.radians(45.0)) * np.linalg.norm(d))
 
 
@@ -290,10 +295,10 @@ def lift_verdict(displacement: float, rotation: float, hand_rise: float, aborted
     """``"held"``, or why a lift failed: the object's slip in the palm frame (m, rad) and how far the
     hand rose (m)."""
     if aborted and displacement > ABORT_DISPLACEMENT:
-        return f"object moved {displacement:.3f} m in the hand (> {MAX_DISPLACEMENT} m; stopped early)"
+        return f"object moved {displacement:.3f} m in the hand (> {ABORT_DISPLACEMENT:g} m on the way; stopped early)"
     if aborted:
-        return (f"object turned {np.degrees(rotation):.1f} deg in the hand (> {np.degrees(MAX_ROTATION):.0f} deg; "
-                "stopped early)")
+        return (f"object turned {np.degrees(rotation):.1f} deg in the hand (> {np.degrees(ABORT_ROTATION):.0f} deg "
+                "on the way; stopped early)")
     if hand_rise < 0.8 * LIFT_HEIGHT:
         return f"the arm did not lift the hand (rose {hand_rise:.3f} m)"
     if displacement > MAX_DISPLACEMENT:

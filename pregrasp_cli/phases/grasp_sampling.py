@@ -18,7 +18,9 @@ push it in is bisected).
 
 At a table edge (the object overhangs it by more than ``EDGE_OVERHANG``) side approaches come
 from the overhang first: straight across the edge, then along it both ways. A ``fingers``
-template (the edge pinch) puts the closed thumb tip under the middle of the overhang, closes
+template (the edge pinch) puts the closed thumb tip under the overhang just clear of the table's
+edge face (tip radius + 1 mm; under the overhang's middle it sat 10 cm from a ruler's centre of
+mass and every lift turned it), closes
 straight up (thumb below, fingers on top) and lowers the palm onto the object instead of moving
 along the approach. A sample is kept when the robot is collision-free
 (table, object and self-collision of every link pair, finger on finger included: the arm
@@ -189,7 +191,6 @@ class GraspSampler(FingerClosing):
         self._last_start: JointState | None = None  # arm joints of the last start pose reached
         #: the arm's exact reach test (None: not an SRS arm): start poses it rules out skip the IK
         self.reach = ArmReach.of_world(world) if REACH_PREFILTER else None
-        self.ik_skipped = 0  # start poses ruled out without the solver
 
     # -- links ------------------------------------------------------------------------------
 
@@ -343,7 +344,7 @@ class GraspSampler(FingerClosing):
     def target_pose(self, grasp: GraspType, closing: np.ndarray, swing: float, pitch: float,
                     offset: float, approach: np.ndarray | None = None) -> np.ndarray:
         """(4, 4) palm pose putting the grasp centre ``GRASP_DEPTH`` inside the face met along the
-        approach (an edge pinch: under the overhang's centre), shifted by ``offset`` (``approach``
+        approach (an edge pinch: under the overhang next to the table edge), shifted by ``offset`` (``approach``
         defaults to the template's)."""
         fr = self.frame(grasp)
         d = self.approach_world(grasp) if approach is None else np.asarray(approach, dtype=float)
@@ -476,7 +477,6 @@ class GraspSampler(FingerClosing):
                              approach_world=tuple(float(x) for x in approach))
         w.set_joints(grasp.joints_open)
         if not self._may_reach(T):
-            self.ik_skipped += 1
             sample.reason = "start pose unreachable"
             return sample
         q_arm = self._ik(T, self.arm_seed, 3)
