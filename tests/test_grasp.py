@@ -437,7 +437,7 @@ def test_edge_pinch_closes_the_thumb_under_the_overhang_and_the_fingers_on_top(s
         pinch = store.grasp_types(["edge_pinch"])[0]
         k = next(i for i, (d, _) in enumerate(s.directions(pinch)) if d[1] > 0.9)  # along the edge, from the right
         with silence_stdout():
-            sample = s.adapt(pinch, 0, 0, (k, 0.0, 0.0, 0.0))
+            sample = s.adapt(pinch, 0, 0, (k, 0.0, 0.0, -0.1))
         others = [b for b in world.bodies() if b != world.robot]
         deepest = min((c.distance for n in s.hand_links for c in world.closest_points(world.robot, s.body, 0.01, link_a=n)),
                       default=0.0)

@@ -75,8 +75,8 @@ CHECK_EVERY = 24  # steps between slip checks
 #: the turn bound then MAX_ROTATION): of the 125 that held, the largest slip at a check was 18 mm (8 of
 #: them passed 1 cm on the way and settled back below it, so 1 cm would be wrong) and the largest turn
 #: 9.6 deg; stopping at the turn cut the steps after the squeeze from 92208 to 77088. The turn bound is
-#: twice MAX_ROTATION since: the ruler's edge pinch with the thumb next to the table edge
-#: (tests/test_grasp_edge.py) turns past 10 deg during the lift and settles back within it.
+#: twice MAX_ROTATION since (7db760b): an edge pinch of the ruler with the thumb next to the table
+#: edge (since reverted) turned past 10 deg during the lift and settled back within it.
 ABORT_DISPLACEMENT = 2 * MAX_DISPLACEMENT
 ABORT_ROTATION = 2 * MAX_ROTATION
 

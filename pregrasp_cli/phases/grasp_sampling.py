@@ -18,9 +18,7 @@ push it in is bisected).
 
 At a table edge (the object overhangs it by more than ``EDGE_OVERHANG``) side approaches come
 from the overhang first: straight across the edge, then along it both ways. A ``fingers``
-template (the edge pinch) puts the closed thumb tip under the overhang just clear of the table's
-edge face (tip radius + 1 mm; under the overhang's middle it sat 10 cm from a ruler's centre of
-mass and every lift turned it), closes
+template (the edge pinch) puts the closed thumb tip under the middle of the overhang, closes
 straight up (thumb below, fingers on top) and lowers the palm onto the object instead of moving
 along the approach. A sample is kept when the robot is collision-free
 (table, object and self-collision of every link pair, finger on finger included: the arm
@@ -344,7 +342,7 @@ class GraspSampler(FingerClosing):
     def target_pose(self, grasp: GraspType, closing: np.ndarray, swing: float, pitch: float,
                     offset: float, approach: np.ndarray | None = None) -> np.ndarray:
         """(4, 4) palm pose putting the grasp centre ``GRASP_DEPTH`` inside the face met along the
-        approach (an edge pinch: under the overhang next to the table edge), shifted by ``offset`` (``approach``
+        approach (an edge pinch: under the overhang's centre), shifted by ``offset`` (``approach``
         defaults to the template's)."""
         fr = self.frame(grasp)
         d = self.approach_world(grasp) if approach is None else np.asarray(approach, dtype=float)
@@ -361,8 +359,8 @@ class GraspSampler(FingerClosing):
         extent = float(np.abs(R_c.T @ third) @ self.canonical.dims)
         point = self.box_center.copy()
         if grasp.hand_approach == "fingers":
-            if self.edge_normal is not None:  # the thumb's closed tip under the overhang as near the
-                n = self.edge_normal  # centre of mass as it can: clear of the table's edge face by its radius
+            if self.edge_normal is not None:  # the thumb's closed tip under the middle of the overhang,
+                n = self.edge_normal  # clear of the table's edge face by the tip's radius
                 point = self.overhang_centre.copy()
                 r = self.world.hand.tip_radius
                 clear = self.edge_line + r + 0.001
@@ -370,11 +368,9 @@ class GraspSampler(FingerClosing):
                     # fingers outwards from the table: the thumb's joints behind the centre, which close
                     # down past the top, must clear the edge face as well
                     clear = max(clear, self.edge_line + fr.heel + r)
-                # at the overhang's middle the ruler, held ~10 cm from its centre of mass, turned 11-34 deg
-                # or slipped 13-57 mm in the hand in every lift; next to the edge it held
-                chord = chord_midpoint(self.vertices_world, n, clear)
-                if chord is not None:
-                    point[:2] = chord
+                    chord = chord_midpoint(self.vertices_world, n, clear)
+                    if chord is not None:
+                        point[:2] = chord
                 point = point + n * max(0.0, clear - point @ n)
         elif abs(d[2]) < 0.7:  # from the side: aim at the near part (the overhang at a table edge)
             point = point - d * self.near_part(d)
