@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from pregrasp_cli.errors import InputError
-from pregrasp_cli.geometry import matrix_to_pose, pose_to_matrix, region_polygon_world
+from pregrasp_cli.geometry import matrix_to_pose, pose_to_matrix, region_polygon_world, transform_points
 from pregrasp_cli.model import GraspType, Pose
 from pregrasp_cli.phases.context import Trial
 from pregrasp_cli.phases.grasp_lift import FINGER_TORQUE, lift_test
@@ -231,8 +231,7 @@ def grasp_phase(world, store, trial: Trial, object_pose: Pose, *, category: str,
 
     ``reached`` names the manipulation whose final region the slide brought the object into.
     """
-    T = pose_to_matrix(object_pose)
-    centroid = T[:3, :3] @ np.asarray(trial.obj.mesh.centroid, dtype=float) + T[:3, 3]
+    centroid = transform_points(pose_to_matrix(object_pose), np.asarray(trial.obj.mesh.centroid, float)[None])[0]
     names, how = feasible_grasp_types(store, category, preshape, centroid[:2], trial.scene.robot.base_pose,
                                       reached=reached)
     if not names:
