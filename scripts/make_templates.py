@@ -351,7 +351,9 @@ def build() -> list[tuple[str, object]]:
                  hand(ff=(0.0, 0.4, 0.5), mf=(0.0, 0.4, 0.5), rf=(0.0, 0.4, 0.5), lf=(0.1, 0.0, 0.4, 0.5),
                       th=(0.3, 0.9, 0.0, 0.2, 0.2)),
                  [side((0.06, 0.0, -0.02), pp, (-1.0, 0.0, 0.0), (0.0, 0.0, -1.0))],
-                 ["large_diameter_wrap", "power_sphere"], ["cylinder_slide_to_reach"],
+                 # medium_wrap as in every other cylinder preshape: the jug pushed into reach by this preshape
+                 # (whole trials 0 and 7 at d3d9786) had only the two types, and failed
+                 ["large_diameter_wrap", "power_sphere", "medium_wrap"], ["cylinder_slide_to_reach"],
                  "Palm and curved fingers on the +x side below the rim: a broad contact for the 1 kg pot of soil, "
                  "pushed below its centre of mass.", contacts=3, force=20.0),
         preshape("pot_rim_hook", "cylinder", "plant_pot",

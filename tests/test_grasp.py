@@ -42,12 +42,14 @@ def test_feasible_types_follow_final_region_and_preshape(store):
 def test_feasible_types_include_the_region_the_slide_reached(store):
     """A jug slid into cylinder_slide_to_reach's F (clipped and fitted) with its centroid at x = 0.39 m,
     just outside the raw template polygon (x from 0.40 m) and inside cylinder_slide_to_edge's: G_F was
-    empty for the side-push preshape, whose wrap types only the reach region lists."""
+    empty for the side-push preshape, whose wrap types only the reach region lists (its medium wrap
+    cylinder_slide_to_edge lists too)."""
     lost, _ = feasible_grasp_types(store, "cylinder", "pot_side_palm_push", (0.39, -0.35))
-    assert lost == []
+    assert lost == ["medium_wrap"]
     names, how = feasible_grasp_types(store, "cylinder", "pot_side_palm_push", (0.39, -0.35),
                                       reached="cylinder_slide_to_reach")
-    assert set(names) == {"large_diameter_wrap", "power_sphere"} and "cylinder_slide_to_reach" in how
+    assert names == ["large_diameter_wrap", "power_sphere", "medium_wrap"]
+    assert "cylinder_slide_to_reach" in how
 
 
 def test_sample_levels_refine_nearest_first():

@@ -18,7 +18,7 @@ constraints:
   min_finger_contacts: 3
   collision_free_arm: true
   max_contact_force: 20.0
-grasp_types: [large_diameter_wrap, power_sphere]
+grasp_types: [large_diameter_wrap, power_sphere, medium_wrap]
 manipulations: [cylinder_slide_to_reach]
 example_object: plant_pot
 source: hand-authored from the demonstrations described in method.md A2/A10; not motion-capture data
