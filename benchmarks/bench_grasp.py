@@ -110,7 +110,8 @@ def main(argv=None) -> int:
     print(f"trials {n}, successes {ok}, median grasp time {statistics.median(times):.2f} s "
           f"(cpu {statistics.median(cpus):.2f} s, total cpu {sum(cpus):.1f} s), "
           f"physics steps {work['steps']}, simulation resets {work['resets']}, samples {counts['samples']}, "
-          f"lift tests {counts['lifts']}", file=sys.stderr)
+          f"lift tests {counts['lifts']} (simulated lifts, shifted replicas included: {work['lift_runs']})",
+          file=sys.stderr)
     return 0
 
 

@@ -9,6 +9,7 @@ import pytest
 
 from pregrasp_cli import assets, constants
 from pregrasp_cli.cli import main
+from pregrasp_cli.model import JointState
 from pregrasp_cli.phases.context import make_trial, open_world
 from pregrasp_cli.phases.grasp import direct_grasp, feasible_grasp_types, plan_types
 from pregrasp_cli.phases.grasp_lift import LIFT_HEIGHT, lift_test
@@ -94,9 +95,11 @@ def test_lift_fails_when_the_hand_holds_nothing(store, trial):
         joints = world.get_joints()
         result = lift_test(world, trial.obj, pose, grasp, joints)
         twin = lift_test(world.scratch(), trial.obj, pose, grasp, joints)
+        runs = world.stats["lift_runs"]
     finally:
         world.close()
     assert twin == result  # the planner's scratch World (own client, no visual meshes) runs the same lift
+    assert runs == 2  # counted on the shared stats: the first (unshifted) run failed, no replica followed
     assert not result.passed and "moved" in result.reason
     assert result.hand_rise > 0.01 and result.hand_rise <= LIFT_HEIGHT + 0.005
     assert result.object_displacement > 0.01 and abs(result.object_rise) < 0.01
@@ -525,7 +528,8 @@ def test_a_good_sample_that_fails_its_lift_does_not_skip_the_rest_of_its_batch(m
             seen.append(index)
             good = index in (0, 7)
             quality = SimpleNamespace(force_closure=good, epsilon_l1=0.5 if good else 0.0)
-            return SimpleNamespace(stable=good, epsilon=0.5 if good else 0.0, reason="x", quality=quality, joints=None)
+            joints = JointState(("j",), (float(index),))
+            return SimpleNamespace(stable=good, epsilon=0.5 if good else 0.0, reason="x", quality=quality, joints=joints)
 
     twin, lifted_on = object(), []
     world = SimpleNamespace(restore=lambda _id: None, snapshot=lambda: 0, scratch=lambda: twin)
@@ -536,8 +540,8 @@ def test_a_good_sample_that_fails_its_lift_does_not_skip_the_rest_of_its_batch(m
 
     monkeypatch.setattr(G, "lift_test", lift)
     entry = {"seconds": 0.0, "samples": 0, "stable": 0, "lifts": 0}
-    out = G._plan_level(world, Sampler(), [0, 1], SimpleNamespace(obj=None), None, None, 1, entry, {},
-                        seed=0, mu=0.5, finger_torque=0.8, time_cap=None)
+    out = G._plan_level(world, Sampler(), [0, 1], SimpleNamespace(obj=None), None, SimpleNamespace(name="g"), 1,
+                        entry, {}, seed=0, mu=0.5, finger_torque=0.8, time_cap=None)
     assert out is None and seen == list(range(10)) and entry["lifts"] == 2
     assert lifted_on == [twin, twin]  # the lifts leave the planning World's state alone
 

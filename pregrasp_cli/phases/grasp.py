@@ -120,6 +120,7 @@ def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], 
     if live:
         body = _setup(world, trial, object_pose)
         state = [world.snapshot(), body]  # the lifts run on world.scratch(): this snapshot stays valid
+        lifts: dict = {}  # (grasp type, joints) -> LiftResult: a lift on a fresh simulation repeats bit for bit
         try:
             sampler = GraspSampler(world, body, object_pose, obj.mesh.vertices, obj.mesh.center_mass, mu,
                                    arm_ready(world), mesh=obj.mesh)
@@ -130,7 +131,7 @@ def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], 
                     t0 = time.perf_counter()
                     winner = _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry,
                                          reasons, seed=seed, mu=mu, finger_torque=finger_torque,
-                                         time_cap=time_cap)
+                                         time_cap=time_cap, lifts=lifts)
                     entry["seconds"] += time.perf_counter() - t0
                     if winner is not None:
                         entry["reason"] = "force closure and lift passed"
@@ -174,7 +175,7 @@ def _setup(world, trial: Trial, object_pose: Pose) -> int:
 
 
 def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, reasons, *, seed, mu,
-                finger_torque, time_cap):
+                finger_torque, time_cap, lifts=None):
     """One refinement level of one grasp type; returns (sample, lift) or None.
 
     The physics state with the object at rest (``state`` = [snapshot id, body]) is restored
@@ -182,7 +183,13 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
     fresh simulation of ``world.scratch()``, as ``pregrasp verify`` replays it: a lift after a
     restored snapshot depends on what ran before it (the same lift slipped 1.5 mm or 7.2 mm; a
     restore keeps contact caches and the motors' last targets), a reset of the client does not.
+    So a lift depends only on the object, its pose, the grasp type, the joints, the torque and the
+    seed: ``lifts`` (a dict kept over one :func:`plan_types` call, where all but the grasp type and
+    the joints are fixed) keeps every result, and a sample whose joints were lift-tested before (the
+    adaptation often ends at the same configuration from different samples or levels: 5 of 61
+    lifts of the stapler at pose 3) reuses it instead of simulating it again.
     """
+    lifts = {} if lifts is None else lifts
     obj = trial.obj
     entry["refinements"] = level
     with silence_stdout():  # pybullet warns on the C-level stdout (non-unit joint axes)
@@ -211,9 +218,12 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
         entry["stable"] += len(stable)
         for s in stable[:MAX_LIFTS]:
             entry["lifts"] += 1
-            with silence_stdout():  # on a fresh simulation, as `pregrasp verify` replays it
-                lift = lift_test(world.scratch(), obj, object_pose, grasp, s.joints, finger_torque=finger_torque,
-                                 seed=seed)
+            key = (grasp.name, s.joints.names, s.joints.positions)
+            lift = lifts.get(key)
+            if lift is None:
+                with silence_stdout():  # on a fresh simulation, as `pregrasp verify` replays it
+                    lift = lifts[key] = lift_test(world.scratch(), obj, object_pose, grasp, s.joints,
+                                                  finger_torque=finger_torque, seed=seed)
             if lift.passed:
                 # the full quality (with Linf) of the winner only: Linf costs 10-20 ms
                 s.quality = evaluate_grasp(s.contacts, mu=mu, center=sampler.center,

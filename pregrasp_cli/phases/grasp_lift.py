@@ -219,6 +219,7 @@ def lift_once(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
     a lift from one would depend on what ran before it (and differ from ``pregrasp verify``'s).
     """
     world.reset_simulation()
+    world.stats["lift_runs"] += 1  # simulated lifts (each shifted replica counts), beside steps and resets
     body = world.add_object(obj.mesh, obj.spec.mass, object_pose, name=obj.name, friction=obj.spec.friction,
                             visual=False)
     if any(shift):

@@ -1,0 +1,47 @@
+"""Work the grasp phase saves without changing its results: lifts repeated bit for bit are not re-run."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+from pregrasp_cli.model import JointState
+
+
+def _sampler(configs):
+    """Samples 0..len(configs)-1, all stable and good; sample i ends at joint value configs[i]."""
+    class Sampler:
+        def specs(self, grasp, level):
+            return list(range(len(configs)))
+
+        def adapt(self, grasp, level, index, spec):
+            q = SimpleNamespace(force_closure=True, epsilon_l1=0.5)
+            return SimpleNamespace(stable=True, epsilon=0.5, reason="x", quality=q,
+                                   joints=JointState(("j",), (configs[index],)))
+    return Sampler()
+
+
+def test_a_sample_ending_at_joints_lift_tested_before_reuses_that_lift(monkeypatch):
+    from pregrasp_cli.phases import grasp as G
+
+    simulated = []
+
+    def lift(w, obj, pose, grasp, joints, **k):
+        simulated.append((grasp.name, joints.positions[0]))
+        return SimpleNamespace(passed=False, reason=f"object moved {joints.positions[0]:.3f} m in the hand (> x)")
+
+    monkeypatch.setattr(G, "lift_test", lift)
+    world = SimpleNamespace(restore=lambda _id: None, snapshot=lambda: 0, scratch=lambda: None)
+    lifts, reasons = {}, {}
+    entry = {"seconds": 0.0, "samples": 0, "stable": 0, "lifts": 0}
+    out = G._plan_level(world, _sampler([0.1, 0.2, 0.1, 0.3, 0.2]), [0, 1], SimpleNamespace(obj=None), None,
+                        SimpleNamespace(name="g"), 0, entry, reasons, seed=0, mu=0.5, finger_torque=0.8,
+                        time_cap=None, lifts=lifts)
+    assert out is None
+    assert simulated == [("g", 0.1), ("g", 0.2), ("g", 0.3)]  # 0.1 and 0.2 again: from the cache
+    assert entry["lifts"] == 5  # every lift-tested sample still counts
+    assert reasons["lift failed (object moved 0.100 m in the hand)"] == 2
+    assert reasons["lift failed (object moved 0.200 m in the hand)"] == 2
+    # another grasp type at the same joints squeezes differently: simulated anew
+    G._plan_level(world, _sampler([0.1]), [0, 1], SimpleNamespace(obj=None), None, SimpleNamespace(name="h"), 0,
+                  dict(entry), {}, seed=0, mu=0.5, finger_torque=0.8, time_cap=None, lifts=lifts)
+    assert simulated[-1] == ("h", 0.1) and len(lifts) == 4
