@@ -242,3 +242,36 @@ def test_context_caches_reload_changed_files(tmp_path):
     assert context.cached_robot_urdf(h, scene.robot.arm) == context.cached_robot_urdf(h, scene.robot.arm)
     context.clear_caches()
     assert context.cached_object(mesh) is not b
+
+
+def test_start_poses_in_the_table_are_raised_when_none_is_free(env):
+    """The stapler at pose 14 (in front of the base): every reachable start pose dips a finger into the
+    table; raised clear of it (only then), the side push adapts onto the stapler and passes Qp."""
+    stapler = constants.BUNDLED_OBJECTS / "stapler.obj"
+    trial = context.trial_from_plan(classify_plan(stapler), "test")
+    w = context.open_world(trial)
+    try:
+        out = adapt.adapt_plan(classify_plan(stapler), "test", env["store"], world=w, pose_index=14)
+    finally:
+        w.close()
+    cands = out["adapt"]["candidates"]
+    first = [c for c in cands if c["origin"] == "2b"]
+    assert first and not any(c["collision_free"] for c in first)  # the case the raise is for
+    raised = [c for c in cands if c["origin"] == "2b+raised"]
+    assert raised and all(c["parent"]["origin"] == "2b" for c in raised)
+    by_rules = {(c["preshape"], tuple(c["retarget"]["rules"])): c for c in first}
+    for c in raised:
+        p = by_rules[(c["preshape"], tuple(c["parent"]["rules"]))]
+        assert "with table" in p["reason"]
+        depth = -float(p["reason"].split("(")[-1].split()[0]) / 1000
+        rise = c["start_pose"]["position"][2] - p["start_pose"]["position"][2]
+        assert rise == pytest.approx(depth + adapt.RAISE_MARGIN, abs=1e-4)  # reason rounds to 0.1 mm
+        assert c["start_pose"]["position"][:2] == pytest.approx(p["start_pose"]["position"][:2])
+    assert out["result"]["success"] is True
+    best = cands[out["adapt"]["best"]]
+    assert best["origin"] == "2b+raised" and best["qp"]["passed"] and len(best["contacts"]) >= 3
+
+
+def test_no_raised_candidates_while_a_start_pose_is_free(box_plan):
+    cands = box_plan["adapt"]["candidates"]
+    assert any(c["collision_free"] for c in cands) and not any("raised" in c["origin"] for c in cands)

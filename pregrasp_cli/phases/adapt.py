@@ -12,6 +12,10 @@ Flow for one trial (object at ``pose_initial``, category from the classify secti
 2. **Reachability.** Arm IK for the palm pose from :data:`poses.ARM_READY` (hand in the preshape),
    verified by forward kinematics (5 mm / 3 deg) and the joint limits, then a collision query
    against table, object and the robot itself. Failures stay in the output with their reason.
+   When *no* start pose is collision-free, each reachable one whose only collisions are hand links
+   in the table is raised by its depth plus :data:`RAISE_MARGIN` (at most :data:`RAISE_MAX`) and
+   checked again (``origin: "2b+raised"``, naming its parent): retargeting a preshape made on a
+   taller example object can put a low object's fingertips below the table top.
 3. **Ranking.** Reachable, collision-free candidates get a cheap pre-score: Qp with the contact
    flags *estimated* (a fingertip counts when its distance to the object exceeds the hand's
    smallest distance by at most :data:`REACH_ESTIMATE`) and the true region and comfort terms.
@@ -62,6 +66,8 @@ from pregrasp_cli.qp import QpWeights, qp, region_size
 from pregrasp_cli.sim import silence_stdout
 
 REACH_ESTIMATE = 0.02  # m a finger is assumed to close by IK, for the pre-score
+RAISE_MARGIN = 0.003  # m: a start pose whose hand dips into the table is raised by its depth plus this
+RAISE_MAX = 0.04  # m: ... at most this far (deeper start poses stay rejected)
 HAND_REFERENCE = ("centroid of the preshape's active fingertip centres (tips within 15 mm of the most advanced "
                   "one along the approach axis), palm frame")
 RANKING = ("pre-score = Qp with contact flags estimated from closest-point distances at the start pose "
@@ -105,6 +111,7 @@ class _Candidate:
     approach: dict | None = None
     fingers: dict | None = None
     T_approached: np.ndarray | None = None
+    hits: list = field(default_factory=list)  # robot collisions at the start pose (not in the output)
 
     def key(self) -> tuple:
         return (self.preshape.name, self.spec_index, self.rules, self.origin)
@@ -220,7 +227,7 @@ class _Run:
         key = self.pose_key(c)
         first = self.seen_start.get(key)
         if first is not None:
-            for name in ("reachable", "collision_free", "arm_start", "joints", "prescore", "reason"):
+            for name in ("reachable", "collision_free", "arm_start", "joints", "prescore", "reason", "hits"):
                 setattr(c, name, getattr(first, name))
             return
         self.seen_start[key] = c
@@ -236,6 +243,7 @@ class _Run:
             return
         c.reachable = True
         hits = w.robot_collisions()
+        c.hits = hits
         if hits:
             a, b, d = min(hits, key=lambda h: (round(h[2], 5), h[0], h[1]))  # deepest; contact order varies
             c.reason = f"collides at the start pose: {a} with {b} ({d * 1000:.1f} mm)"
@@ -300,6 +308,28 @@ class _Run:
                           origin="2c" if c.origin == "2b" else c.origin + "+2c", parent=parent)
 
 
+    def raised(self, c: _Candidate) -> _Candidate | None:
+        """A candidate with ``c``'s start pose raised clear of the table, when only hand links dip into it.
+
+        Retargeting puts the start pose of a low object's preshape where the example object (a taller
+        one) had its side: fingers pointing down then reach into the table (the stapler at pose 14:
+        every reachable start pose 12-28 mm deep). Raised by the deepest penetration plus
+        :data:`RAISE_MARGIN` (at most :data:`RAISE_MAX`), the approach and finger adaptation can still
+        bring the fingers onto the object. None when something else collides or the dip is deeper.
+        """
+        hand_links = {n for f in self.hand.fingers for n in af.finger_links(self.world, f)} | {self.hand.palm_link}
+        if not c.hits or any(a not in hand_links or b != "table" for a, b, _ in c.hits):
+            return None
+        rise = -min(d for _, _, d in c.hits) + RAISE_MARGIN
+        if rise > RAISE_MAX:
+            return None
+        T_new = c.T_palm.copy()
+        T_new[2, 3] += rise
+        parent = {"preshape": c.preshape.name, "spec_index": c.spec_index, "rules": list(c.rules), "origin": c.origin}
+        return _Candidate(c.preshape, c.spec_index, c.rules, c.outside_bbox, T_new, c.reference + np.array([0, 0, rise]),
+                          origin=c.origin + "+raised", parent=parent)
+
+
 def _candidate_dict(c: _Candidate, palm_link: str) -> dict[str, Any]:
     return {
         "preshape": c.preshape.name,
@@ -351,6 +381,12 @@ def run_adapt(trial: Trial, category: str, store, world, config: AdaptConfig | N
         lap("setup")
         for c in cands:
             run.check_start(c)
+        if not any(c.collision_free for c in cands):  # every reachable start pose collides: raise those in the table
+            fresh = [r for c in cands if c.reachable and c.hits and c is run.seen_start.get(run.pose_key(c))
+                     for r in [run.raised(c)] if r is not None]
+            for c in fresh:
+                run.check_start(c)
+            cands += fresh
         lap("start_poses")
         adapted = _adapt_top(run, cands)
         lap("adapt_2b")
