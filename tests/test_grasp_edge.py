@@ -79,3 +79,54 @@ def test_a_food_box_over_the_table_edge_is_wrapped_and_lifted(store):
     assert lift["passed"] and lift["object_displacement"] < 0.01 and lift["object_rise"] > 0.09
     thumb = [c for c in section["contacts"] if c["link"].startswith("rh_th")]
     assert thumb and min(c["normal"][2] for c in thumb) < -0.5  # the thumb is under the overhang
+
+
+
+def _ruler_sampler(store, name: str, yaw: float, overhang: float):
+    sys.path.insert(0, str(constants.REPO_ROOT / "tests"))
+    from test_grasp import _edge_sampler
+
+    return _edge_sampler(store, name, 0.0, -0.3, yaw, overhang)
+
+
+@pytest.mark.parametrize("yaw", [np.radians(60.0), np.radians(-120.0)])
+def test_an_oblique_ruler_is_pinched_first_along_its_axis_from_its_overhanging_end(store, yaw):
+    """A ruler 60 deg off straight across the edge, either end out: the edge pinch's first approach
+    runs along the ruler from the end that overhangs towards the table (the fingers lie along it), the
+    other approaches follow; a wrap (a palm template) does not get it."""
+    world, s = _ruler_sampler(store, "ruler", yaw, 0.35)
+    try:
+        pinch = store.grasp_types(["edge_pinch"])[0]
+        wrap = store.grasp_types(["medium_wrap"])[0]
+        approaches = s.approaches(pinch)
+        wraps = s.approaches(wrap)
+        d, c = s.directions(pinch)[0]
+    finally:
+        world.close()
+    axis = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    assert np.allclose(s.edge_normal, (-1.0, 0.0, 0.0))
+    inward = axis if axis @ s.edge_normal < 0 else -axis  # from the end over the edge (x < 0.25) inwards
+    assert inward[0] > 0
+    assert approaches[0] == pytest.approx(inward, abs=1e-6) and d == pytest.approx(inward, abs=1e-6)
+    assert np.allclose(c, (0.0, 0.0, 1.0))
+    assert approaches[1] == pytest.approx((1.0, 0.0, 0.0), abs=1e-6)  # then straight across, as before
+    assert all(v @ inward < np.cos(np.radians(10.0)) for v in approaches[1:])  # no other takes its way
+    assert wraps[0] == pytest.approx((1.0, 0.0, 0.0), abs=1e-6)  # a palm template starts straight across
+
+
+@pytest.mark.parametrize("name,yaw,overhang", [("ruler", 1.5708, 0.9), ("cd", 0.5, 0.35), ("ruler", 0.0, 0.35)])
+def test_no_extra_long_axis_approach_along_the_edge_on_a_disc_or_straight_across(store, name, yaw, overhang):
+    """No long axis across the edge (a ruler lying along it, a CD), or one that an approach already
+    takes (a ruler straight across the edge): the approaches stay as they were."""
+    world, s = _ruler_sampler(store, name, yaw, overhang)
+    try:
+        pinch = store.grasp_types(["edge_pinch"])[0]
+        approaches = s.approaches(pinch)
+    finally:
+        world.close()
+    assert s.edge_normal is not None
+    if name == "ruler" and yaw == 0.0:
+        assert s.long_axis_in() == pytest.approx((1.0, 0.0, 0.0), abs=1e-6)
+    else:
+        assert s.long_axis_in() is None
+    assert approaches[0] == pytest.approx((1.0, 0.0, 0.0), abs=1e-6)  # straight across the edge first

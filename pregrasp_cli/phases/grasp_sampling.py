@@ -67,6 +67,11 @@ EDGE_OVERHANG = 0.01
 #: the side, the top from above); the hand then keeps approaching until it touches the object or
 #: the table (from the side at most the object's size, from above down to the box centre).
 GRASP_DEPTH = 0.02
+#: An edge pinch also comes along the object's long axis from its overhanging end
+#: (:meth:`GraspSampler.long_axis_in`) when that axis points this much (cosine) across the edge ...
+LONG_AXIS_ACROSS = 0.2
+#: ... and is at least this many times the next longest (a ruler, not a CD).
+LONG_AXIS_RATIO = 2.0
 #: (swings deg, pitches deg, offsets as fractions of the object's extent, all closings?) per level
 LEVELS = (
     ((0.0,), (0.0,), (0.0,), False),
@@ -250,7 +255,31 @@ class GraspSampler(FingerClosing):
         for v in out:
             if all(v @ k < np.cos(np.radians(10.0)) for k in kept):
                 kept.append(v)
+        inward = self.long_axis_in() if grasp.hand_approach == "fingers" and mirror is not None else None
+        if inward is not None:
+            inward = inward * np.linalg.norm(d[:2])
+            inward[2] = d[2]
+            inward = inward / np.linalg.norm(inward)
+            if all(inward @ k < np.cos(np.radians(10.0)) for k in kept):
+                kept.insert(0, inward)  # fingers along the object from its overhanging end, first
         return kept, kept[-1] is mirror
+
+    def long_axis_in(self) -> np.ndarray | None:
+        """(3,) horizontal unit vector along the object's longest box axis from its overhanging end
+        towards the table, or None (no edge, no axis twice as long as the others, the axis is vertical
+        or runs along the edge)."""
+        dims = np.sort(np.asarray(self.canonical.dims, dtype=float))
+        if self.edge_normal is None or dims[2] < LONG_AXIS_RATIO * dims[1]:
+            return None
+        ax = self.canonical.T_world_canonical[:3, :3][:, int(np.argmax(self.canonical.dims))].copy()
+        ax[2] = 0.0
+        if np.linalg.norm(ax) < 0.5:
+            return None
+        ax = ax / np.linalg.norm(ax)
+        across = float(ax @ self.edge_normal)
+        if abs(across) < LONG_AXIS_ACROSS:
+            return None
+        return -ax if across > 0 else ax
 
     def _outward_fits(self, grasp: GraspType) -> bool:
         """Whether the object sticks out far enough for a ``fingers`` template pointing outwards: the
