@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pregrasp_cli.geometry import region_polygon_world, transform_points
+from pregrasp_cli.geometry import chord_midpoint, region_polygon_world, transform_points
 from pregrasp_cli.model import Manipulation, Scene
 from pregrasp_cli.qp import clip_to_rectangle, polygon_area
 
@@ -29,6 +29,9 @@ SUPPORT_BAND = 0.003  # m: vertices this close to the lowest one form the suppor
 #: passes under the object clear of the table's edge face. 30-48% of a ruler lying along the edge
 #: is 9-14 mm, which nothing can grasp.
 MIN_OVERHANG = 0.025
+#: F is clipped along the edge only when the edge pinch lies farther than this (m) along it from the
+#: object's centre (:func:`pinch_offset`): the template's ends were measured on a CD to a few cm.
+PINCH_SLACK = 0.02
 #: A band narrower than this (m) across the edge is empty: no slide places an object that finely.
 MIN_BAND = 0.003
 #: A slide's final pose is in F only this far (m) inside its boundary (polygon and overhang bounds):
@@ -94,7 +97,9 @@ def final_region(manip: Manipulation, scene: Scene, vertices_world=None, *, leas
 
     ``least=False`` leaves the band uncapped by :data:`MIN_OVERHANG` (the slide's first look at F, for
     an object that it will turn across the edge); the region still records ``min_overhang``, so that
-    :func:`pose_checks` applies it either way.
+    :func:`pose_checks` applies it either way. A template whose grasps include the edge pinch has F
+    clipped along the edge as well, so that the pinch (not only the centre) lies where the
+    template's F reaches (:func:`_pinch_within_reach`).
 
     Returns ``polygon`` ((k, 2) list, counter-clockwise), ``size`` (area over the placement area,
     capped at 1), ``template``, ``overhang`` (bounds or None), ``min_overhang`` (m, or None), ``edge``
@@ -122,6 +127,8 @@ def final_region(manip: Manipulation, scene: Scene, vertices_world=None, *, leas
             x_max = min(x_max, edge + 0.5 * extent - MIN_OVERHANG)
         poly = (clip_to_rectangle(poly, (x_min, lo[1] - 1.0), (x_max, hi[1] + 1.0)) if x_max - x_min >= MIN_BAND
                 else np.zeros((0, 2)))
+        if "edge_pinch" in manip.grasp_types and len(poly) >= 3:
+            poly = _pinch_within_reach(poly, vertices_world, extent, 0.5 * (o_lo + o_hi))
     area = polygon_area(poly) if len(poly) >= 3 else 0.0
     place = float(np.prod(scene.placement.size))
     return {
@@ -134,6 +141,33 @@ def final_region(manip: Manipulation, scene: Scene, vertices_world=None, *, leas
         "edge_x": edge,
         "extent": extent,
     }
+
+
+def pinch_offset(vertices_world, extent: float, overhang: float) -> float:
+    """How far (m, world y) the middle of the overhang lies from the centre of the object's box when
+    ``overhang`` (fraction of ``extent``, along x) of it sticks out over the near edge (towards -x): where
+    the edge pinch takes it. 0 for an object whose overhang is centred on it (a CD)."""
+    v = np.asarray(vertices_world, float)
+    middle = 0.5 * (v[:, :2].min(axis=0) + v[:, :2].max(axis=0))
+    x_min = float(v[:, 0].min())
+    # the object placed so that `overhang` of it lies beyond the edge; the chord halfway out
+    chord = chord_midpoint(v, (-1.0, 0.0), -(x_min + 0.5 * overhang * extent))
+    return 0.0 if chord is None else float(chord[1] - middle[1])
+
+
+def _pinch_within_reach(poly: np.ndarray, vertices_world, extent: float, overhang: float) -> np.ndarray:
+    """``poly`` clipped along the edge so that the edge pinch, at :func:`pinch_offset` from the
+    object's centre, stays within the y range the template's F gives the centre: that range is where
+    the pinch is within the arm's reach (measured on a CD, whose pinch is at its centre). A 30 cm ruler
+    lying 20 deg off the edge pinches 10 cm from its centre; at the end of F by the arm's base that is
+    over the base, where the start poses were out of reach 300 times in 413 (Table 2 at 7db760b)."""
+    dy = pinch_offset(vertices_world, extent, overhang)
+    if abs(dy) <= PINCH_SLACK:
+        return poly
+    y_lo, y_hi = float(poly[:, 1].min()) + max(0.0, -dy), float(poly[:, 1].max()) - max(0.0, dy)
+    if y_hi - y_lo < MIN_BAND:
+        return np.zeros((0, 2))
+    return clip_to_rectangle(poly, (float(poly[:, 0].min()) - 1.0, y_lo), (float(poly[:, 0].max()) + 1.0, y_hi))
 
 
 def inside(polygon, point) -> bool:
