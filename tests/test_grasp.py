@@ -107,6 +107,26 @@ def test_lift_fails_when_the_hand_holds_nothing(store, trial):
     assert result.object_displacement > 0.01 and abs(result.object_rise) < 0.01
 
 
+def test_a_lift_repeats_bit_for_bit_after_other_lifts_on_the_same_scratch_world(store, trial):
+    """The grasp phase's lift cache (grasp._plan_level) rests on this: lift A, then B, then A again on
+    the one scratch World of a grasp phase gives A's result exactly (each lift resets the simulation)."""
+    world = open_world(trial)
+    try:
+        from pregrasp_cli.phases.poses import arm_ready
+
+        pose = assets.object_pose_on_table(trial.obj, trial.scene, 0.45, -0.3, 0.0)
+        a, b = store.grasp_types(["tripod", "medium_wrap"])
+        world.set_joints(arm_ready(world))
+        runs = []
+        for grasp in (a, b, a):
+            world.set_joints(grasp.joints_open)
+            runs.append(lift_test(world.scratch(), trial.obj, pose, grasp, world.get_joints()))
+    finally:
+        world.close()
+    assert runs[0] == runs[2]
+    assert runs[0] != runs[1]  # B is another lift: the test would see a state carried over from it
+
+
 def test_cli_direct_needs_pose(tmp_env, capsys):
     with pytest.raises(SystemExit) as exc:
         main(["grasp", "--direct", str(constants.BUNDLED_OBJECTS / "cd.obj")])

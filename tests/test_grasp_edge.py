@@ -81,7 +81,6 @@ def test_a_food_box_over_the_table_edge_is_wrapped_and_lifted(store):
     assert thumb and min(c["normal"][2] for c in thumb) < -0.5  # the thumb is under the overhang
 
 
-
 def _ruler_sampler(store, name: str, yaw: float, overhang: float):
     sys.path.insert(0, str(constants.REPO_ROOT / "tests"))
     from test_grasp import _edge_sampler

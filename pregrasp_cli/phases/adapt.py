@@ -13,8 +13,8 @@ Flow for one trial (object at ``pose_initial``, category from the classify secti
    verified by forward kinematics (5 mm / 3 deg) and the joint limits, then a collision query
    against table, object and the robot itself. Failures stay in the output with their reason.
    When *no* start pose is collision-free, each reachable one whose only collisions are hand links
-   in the table is raised by its depth plus :data:`RAISE_MARGIN` (at most :data:`RAISE_MAX`) and
-   checked again (``origin: "2b+raised"``, naming its parent): retargeting a preshape made on a
+   in the table is raised by its depth plus :data:`RAISE_MARGIN` and checked again (one that needs more
+   than :data:`RAISE_MAX` stays rejected) (``origin: "2b+raised"``, naming its parent): retargeting a preshape made on a
    taller example object can put a low object's fingertips below the table top.
 3. **Ranking.** Reachable, collision-free candidates get a cheap pre-score: Qp with the contact
    flags *estimated* (a fingertip counts when its distance to the object exceeds the hand's
@@ -307,15 +307,16 @@ class _Run:
         return _Candidate(c.preshape, c.spec_index, c.rules, c.outside_bbox, T_new, (T_new @ np.r_[ref, 1.0])[:3],
                           origin="2c" if c.origin == "2b" else c.origin + "+2c", parent=parent)
 
-
     def raised(self, c: _Candidate) -> _Candidate | None:
         """A candidate with ``c``'s start pose raised clear of the table, when only hand links dip into it.
 
         Retargeting puts the start pose of a low object's preshape where the example object (a taller
         one) had its side: fingers pointing down then reach into the table (the stapler at pose 14:
         every reachable start pose 12-28 mm deep). Raised by the deepest penetration plus
-        :data:`RAISE_MARGIN` (at most :data:`RAISE_MAX`), the approach and finger adaptation can still
-        bring the fingers onto the object. None when something else collides or the dip is deeper.
+        :data:`RAISE_MARGIN`, the approach and finger adaptation can still bring the fingers onto the
+        object. None when something else collides, or the rise would exceed :data:`RAISE_MAX`. The rise
+        is vertical while pybullet's depth is along the contact normal: a fingertip against the table's
+        edge face is raised too little, and the check that follows rejects it.
         """
         hand_links = {n for f in self.hand.fingers for n in af.finger_links(self.world, f)} | {self.hand.palm_link}
         if not c.hits or any(a not in hand_links or b != "table" for a, b, _ in c.hits):

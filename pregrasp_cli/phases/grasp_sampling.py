@@ -228,7 +228,9 @@ class GraspSampler(FingerClosing):
         :meth:`target_pose` centres these on the overhang), then the template's, then its mirror
         about the canonical x = y plane (the canonical quadrant puts the shoulder between +x and +y,
         so the template's "away from the shoulder" side is either of the two; used from refinement
-        level 2 on, :meth:`n_directions`). A top approach is the template's only.
+        level 2 on, :meth:`n_directions`). Before all of these, a fingers-first approach (the edge
+        pinch) also runs along a long object's axis from its overhanging end (:meth:`long_axis_in`),
+        unless one of them already runs within 10 deg of it. A top approach is the template's only.
         """
         return self._approaches(grasp)[0]
 

@@ -99,7 +99,8 @@ def final_region(manip: Manipulation, scene: Scene, vertices_world=None, *, leas
     an object that it will turn across the edge); the region still records ``min_overhang``, so that
     :func:`pose_checks` applies it either way. A template whose grasps include the edge pinch has F
     clipped along the edge as well, so that the pinch (not only the centre) lies where the
-    template's F reaches (:func:`_pinch_within_reach`).
+    template's F reaches (:func:`_pinch_within_reach`; only when the pinch lies more than
+    :data:`PINCH_SLACK` from the centre, so F steps by that much at the threshold).
 
     Returns ``polygon`` ((k, 2) list, counter-clockwise), ``size`` (area over the placement area,
     capped at 1), ``template``, ``overhang`` (bounds or None), ``min_overhang`` (m, or None), ``edge``
@@ -146,7 +147,9 @@ def final_region(manip: Manipulation, scene: Scene, vertices_world=None, *, leas
 def pinch_offset(vertices_world, extent: float, overhang: float) -> float:
     """How far (m, world y) the middle of the overhang lies from the centre of the object's box when
     ``overhang`` (fraction of ``extent``, along x) of it sticks out over the near edge (towards -x): where
-    the edge pinch takes it. 0 for an object whose overhang is centred on it (a CD)."""
+    the edge pinch takes it. 0 for an object whose overhang is centred on it (a CD). The box's middle is
+    the mesh centroid (which F tests) for a symmetric object such as the ruler, not for a lopsided one;
+    the offset is taken at the middle of the overhang band, not at the slide's actual overhang."""
     v = np.asarray(vertices_world, float)
     middle = 0.5 * (v[:, :2].min(axis=0) + v[:, :2].max(axis=0))
     x_min = float(v[:, 0].min())
