@@ -259,7 +259,7 @@ def test_start_poses_in_the_table_are_raised_when_none_is_free(env):
     assert first and not any(c["collision_free"] for c in first)  # the case the raise is for
     raised = [c for c in cands if c["origin"] == "2b+raised"]
     assert raised and all(c["parent"]["origin"] == "2b" for c in raised)
-    by_spec = {(c["preshape"], c["spec_index"], tuple(c["retarget"]["rules"])): c for c in first}
+    by_spec = {(c["preshape"], c["retarget"]["spec_index"], tuple(c["retarget"]["rules"])): c for c in first}
     for c in raised:
         p = by_spec[(c["preshape"], c["parent"]["spec_index"], tuple(c["parent"]["rules"]))]
         assert "with table" in p["reason"]
