@@ -13,9 +13,10 @@ Flow for one trial (object at ``pose_initial``, category from the classify secti
    verified by forward kinematics (5 mm / 3 deg) and the joint limits, then a collision query
    against table, object and the robot itself. Failures stay in the output with their reason.
    When *no* start pose is collision-free, each reachable one whose only collisions are hand links
-   in the table is raised by its depth plus :data:`RAISE_MARGIN` and checked again (one that needs more
-   than :data:`RAISE_MAX` stays rejected) (``origin: "2b+raised"``, naming its parent): retargeting a preshape made on a
-   taller example object can put a low object's fingertips below the table top.
+   in the table is raised by its depth plus :data:`RAISE_MARGIN` and checked again (``origin:
+   "2b+raised"``, naming its parent; one that needs more than :data:`RAISE_MAX` stays rejected):
+   retargeting a preshape made on a taller example object can put a low object's fingertips below
+   the table top.
 3. **Ranking.** Reachable, collision-free candidates get a cheap pre-score: Qp with the contact
    flags *estimated* (a fingertip counts when its distance to the object exceeds the hand's
    smallest distance by at most :data:`REACH_ESTIMATE`) and the true region and comfort terms.
@@ -116,6 +117,11 @@ class _Candidate:
     def key(self) -> tuple:
         return (self.preshape.name, self.spec_index, self.rules, self.origin)
 
+    def as_parent(self) -> dict:
+        """How a candidate derived from this one (2c, raised) names it in the output."""
+        return {"preshape": self.preshape.name, "spec_index": self.spec_index, "rules": list(self.rules),
+                "origin": self.origin}
+
     def sort_key(self) -> tuple:
         score = self.qp["total"] if self.qp is not None else (self.prescore if self.prescore is not None else -1e9)
         return (0 if self.adapted else 1 if self.reachable else 2, -round(score, 12), *self.key())
@@ -177,6 +183,8 @@ class _Run:
         self.slide_force = fr.object_table * trial.obj.mass * abs(trial.scene.gravity[2])
         self.body = world.add_object(trial.obj.mesh, trial.obj.mass, self.T_object, name=trial.obj.name,
                                      friction=trial.obj.spec.friction, mesh_sha256=trial.obj.spec.sha256, visual=False)
+        #: the hand's links (fingers and palm): their penetrations reject an adapted candidate
+        self.hand_links = {n for f in self.hand.fingers for n in af.finger_links(world, f)} | {self.hand.palm_link}
         self.seen_start: dict[tuple, _Candidate] = {}
         self.seen_adapt: dict[tuple, _Candidate] = {}
         self.pre_info: dict[str, tuple[np.ndarray, list[str], dict[str, float]]] = {}
@@ -279,8 +287,7 @@ class _Run:
         contacts, flag_map = af.honest_contacts(w, self.body, self.mesh, self.T_object)
         hits = w.robot_collisions()
         obj_name = w.link_name(self.body, -1)
-        hand_links = {n for f in self.hand.fingers for n in af.finger_links(w, f)} | {self.hand.palm_link}
-        deep = sorted((a, b) for a, b, _ in hits if a in hand_links and b in (obj_name, "table"))
+        deep = sorted((a, b) for a, b, _ in hits if a in self.hand_links and b in (obj_name, "table"))
         state = w.get_joints()
         c.joints = state
         c.contacts = contacts
@@ -303,9 +310,8 @@ class _Run:
         w.set_joints(JointState(self.arm_names, tuple(c.joints.as_map()[n] for n in self.arm_names)), couple=False)
         offset = float(np.linalg.norm(c.preshape.start_poses[c.spec_index].offset))
         T_new = af.relocate(w, self.mesh, self.T_object, w.link_pose(self.hand.palm_link), active, min(offset, 0.02))
-        parent = {"preshape": c.preshape.name, "spec_index": c.spec_index, "rules": list(c.rules), "origin": c.origin}
         return _Candidate(c.preshape, c.spec_index, c.rules, c.outside_bbox, T_new, (T_new @ np.r_[ref, 1.0])[:3],
-                          origin="2c" if c.origin == "2b" else c.origin + "+2c", parent=parent)
+                          origin="2c" if c.origin == "2b" else c.origin + "+2c", parent=c.as_parent())
 
     def raised(self, c: _Candidate) -> _Candidate | None:
         """A candidate with ``c``'s start pose raised clear of the table, when only hand links dip into it.
@@ -318,17 +324,15 @@ class _Run:
         is vertical while pybullet's depth is along the contact normal: a fingertip against the table's
         edge face is raised too little, and the check that follows rejects it.
         """
-        hand_links = {n for f in self.hand.fingers for n in af.finger_links(self.world, f)} | {self.hand.palm_link}
-        if not c.hits or any(a not in hand_links or b != "table" for a, b, _ in c.hits):
+        if not c.hits or any(a not in self.hand_links or b != "table" for a, b, _ in c.hits):
             return None
         rise = -min(d for _, _, d in c.hits) + RAISE_MARGIN
         if rise > RAISE_MAX:
             return None
         T_new = c.T_palm.copy()
         T_new[2, 3] += rise
-        parent = {"preshape": c.preshape.name, "spec_index": c.spec_index, "rules": list(c.rules), "origin": c.origin}
         return _Candidate(c.preshape, c.spec_index, c.rules, c.outside_bbox, T_new, c.reference + np.array([0, 0, rise]),
-                          origin=c.origin + "+raised", parent=parent)
+                          origin=c.origin + "+raised", parent=c.as_parent())
 
 
 def _candidate_dict(c: _Candidate, palm_link: str) -> dict[str, Any]:

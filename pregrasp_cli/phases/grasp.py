@@ -175,7 +175,7 @@ def _setup(world, trial: Trial, object_pose: Pose) -> int:
 
 
 def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, reasons, *, seed, mu,
-                finger_torque, time_cap, lifts=None):
+                finger_torque, time_cap, lifts):
     """One refinement level of one grasp type; returns (sample, lift) or None.
 
     The physics state with the object at rest (``state`` = [snapshot id, body]) is restored
@@ -189,7 +189,6 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
     adaptation often ends at the same configuration from different samples or levels: 5 of 61
     lifts of the stapler at pose 3) reuses it instead of simulating it again.
     """
-    lifts = {} if lifts is None else lifts
     obj = trial.obj
     entry["refinements"] = level
     with silence_stdout():  # pybullet warns on the C-level stdout (non-unit joint axes)
