@@ -49,3 +49,31 @@ def box_mesh_file(write_object) -> Path:
     """A 0.10 x 0.06 x 0.04 m box (``box.obj``) centred at the origin, sidecar mass 0.2 kg, category light_box."""
     return write_object(trimesh.creation.box((0.10, 0.06, 0.04)), "box",
                         {"mass": 0.2, "category": "light_box", "description": "test box"})
+
+
+@pytest.fixture
+def edge_sampler():
+    """``make(store, name, x, y, yaw, overhang) -> (world, GraspSampler)``: a bundled object placed so that
+    ``overhang`` of its x extent sticks out over the near table edge (None: at x, y on the table)."""
+    import sys
+
+    from pregrasp_cli import assets, constants
+    from pregrasp_cli.phases.context import make_trial, open_world
+    from pregrasp_cli.phases.grasp import _setup
+    from pregrasp_cli.phases.grasp_sampling import GraspSampler
+    from pregrasp_cli.phases.poses import arm_ready
+
+    sys.path.insert(0, str(constants.REPO_ROOT / "benchmarks"))
+    from bench_grasp import place
+
+    def make(store, name, x, y, yaw, overhang):
+        scene = assets.load_scene(constants.DEFAULT_SCENE)
+        t = make_trial(assets.load_object(constants.BUNDLED_OBJECTS / f"{name}.obj"), scene)
+        world = open_world(t)
+        pose = (place(t.obj, scene, x, y, yaw, overhang) if overhang
+                else assets.object_pose_on_table(t.obj, scene, x, y, yaw))
+        body = _setup(world, t, pose)
+        s = GraspSampler(world, body, pose, t.obj.mesh.vertices, t.obj.mesh.center_mass, 1.0, arm_ready(world),
+                         mesh=t.obj.mesh)
+        return world, s
+    return make

@@ -392,27 +392,6 @@ def test_smooth_lift_profile_starts_and_ends_at_rest():
     assert lift_profile(0.01, "linear") == pytest.approx(0.01) and lift_profile(2.0, "smooth") == 1.0
 
 
-def _edge_sampler(store, name, x, y, yaw, overhang):
-    """A GraspSampler on ``name`` placed so that ``overhang`` of its x extent sticks out over the near edge."""
-    import sys
-
-    from pregrasp_cli.phases.grasp import _setup
-    from pregrasp_cli.phases.grasp_sampling import GraspSampler
-    from pregrasp_cli.phases.poses import arm_ready
-
-    sys.path.insert(0, str(constants.REPO_ROOT / "benchmarks"))
-    from bench_grasp import place
-
-    scene = assets.load_scene(constants.DEFAULT_SCENE)
-    t = make_trial(assets.load_object(constants.BUNDLED_OBJECTS / f"{name}.obj"), scene)
-    world = open_world(t)
-    pose = place(t.obj, scene, x, y, yaw, overhang) if overhang else assets.object_pose_on_table(t.obj, scene, x, y, yaw)
-    body = _setup(world, t, pose)
-    s = GraspSampler(world, body, pose, t.obj.mesh.vertices, t.obj.mesh.center_mass, 1.0, arm_ready(world),
-                     mesh=t.obj.mesh)
-    return world, s
-
-
 def test_fingers_frame_points_the_fingers_along_the_approach(store, trial):
     from pregrasp_cli.phases.grasp_frame import _tips_in_palm, grasp_frame
 
@@ -433,8 +412,8 @@ def test_fingers_frame_points_the_fingers_along_the_approach(store, trial):
     assert fr.reach > 0.05  # the open fingertips reach well beyond the thumb
 
 
-def test_an_object_over_the_edge_is_approached_from_the_overhang(store):
-    world, s = _edge_sampler(store, "cd", 0.0, -0.2, 0.0, 0.35)
+def test_an_object_over_the_edge_is_approached_from_the_overhang(store, edge_sampler):
+    world, s = edge_sampler(store, "cd", 0.0, -0.2, 0.0, 0.35)
     try:
         pinch = store.grasp_types(["edge_pinch"])[0]
         wrap = store.grasp_types(["medium_wrap"])[0]
@@ -445,7 +424,7 @@ def test_an_object_over_the_edge_is_approached_from_the_overhang(store):
         assert all(np.allclose(c, (0.0, 0.0, 1.0)) for _, c in s.directions(pinch))  # thumb below, fingers on top
     finally:
         world.close()
-    world, s = _edge_sampler(store, "cd", 0.6, -0.2, 0.0, None)
+    world, s = edge_sampler(store, "cd", 0.6, -0.2, 0.0, None)
     try:
         assert s.edge_normal is None
         assert np.allclose(s.approaches(wrap)[0], s.approach_world(wrap))
@@ -453,11 +432,11 @@ def test_an_object_over_the_edge_is_approached_from_the_overhang(store):
         world.close()
 
 
-def test_edge_pinch_closes_the_thumb_under_the_overhang_and_the_fingers_on_top(store):
+def test_edge_pinch_closes_the_thumb_under_the_overhang_and_the_fingers_on_top(store, edge_sampler):
     from pregrasp_cli import constants as C
     from pregrasp_cli.sim import silence_stdout
 
-    world, s = _edge_sampler(store, "cd", 0.0, -0.2, 0.0, 0.35)
+    world, s = edge_sampler(store, "cd", 0.0, -0.2, 0.0, 0.35)
     try:
         pinch = store.grasp_types(["edge_pinch"])[0]
         k = next(i for i, (d, _) in enumerate(s.directions(pinch)) if d[1] > 0.9)  # along the edge, from the right
@@ -475,19 +454,19 @@ def test_edge_pinch_closes_the_thumb_under_the_overhang_and_the_fingers_on_top(s
     assert deepest >= -C.MAX_PENETRATION - 1e-6 and others
 
 
-def test_an_edge_pinch_with_the_fingers_outwards_keeps_the_thumb_beyond_the_edge(store):
+def test_an_edge_pinch_with_the_fingers_outwards_keeps_the_thumb_beyond_the_edge(store, edge_sampler):
     """Fingers pointing out over a long overhang (a ruler across the edge): the thumb's joints lie
     ``heel`` behind the grasp centre, below the palm, so the centre moves out until they clear the edge
     face, on the ruler's chord there."""
     yaw = 0.6  # diagonal: the vertices' mean of the overhang, moved to a depth, is off the ruler
-    world, s = _edge_sampler(store, "ruler", 0.0, -0.2, yaw, 0.35)
+    world, s = edge_sampler(store, "ruler", 0.0, -0.2, yaw, 0.35)
     try:
         pinch = store.grasp_types(["edge_pinch"])[0]
         fr = s.frame(pinch)
         d, c = next((d, c) for d, c in s.directions(pinch) if d @ s.edge_normal > 0.9)  # fingers outwards
         T = s.target_pose(pinch, c, 0.0, 0.0, 0.0, d)
         centre = T[:3, :3] @ fr.centre + T[:3, 3]
-        short, s2 = _edge_sampler(store, "cd", 0.0, -0.2, 0.0, 0.35)  # 42 mm out: too short for it
+        short, s2 = edge_sampler(store, "cd", 0.0, -0.2, 0.0, 0.35)  # 42 mm out: too short for it
         try:
             cd_outwards = [v for v in s2.approaches(pinch) if v @ s2.edge_normal > 0.9]
         finally:

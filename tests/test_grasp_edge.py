@@ -81,19 +81,12 @@ def test_a_food_box_over_the_table_edge_is_wrapped_and_lifted(store):
     assert thumb and min(c["normal"][2] for c in thumb) < -0.5  # the thumb is under the overhang
 
 
-def _ruler_sampler(store, name: str, yaw: float, overhang: float):
-    sys.path.insert(0, str(constants.REPO_ROOT / "tests"))
-    from test_grasp import _edge_sampler
-
-    return _edge_sampler(store, name, 0.0, -0.3, yaw, overhang)
-
-
 @pytest.mark.parametrize("yaw", [np.radians(60.0), np.radians(-120.0)])
-def test_an_oblique_ruler_is_pinched_first_along_its_axis_from_its_overhanging_end(store, yaw):
+def test_an_oblique_ruler_is_pinched_first_along_its_axis_from_its_overhanging_end(store, yaw, edge_sampler):
     """A ruler 60 deg off straight across the edge, either end out: the edge pinch's first approach
     runs along the ruler from the end that overhangs towards the table (the fingers lie along it), the
     other approaches follow; a wrap (a palm template) does not get it."""
-    world, s = _ruler_sampler(store, "ruler", yaw, 0.35)
+    world, s = edge_sampler(store, "ruler", 0.0, -0.3, yaw, 0.35)
     try:
         pinch = store.grasp_types(["edge_pinch"])[0]
         wrap = store.grasp_types(["medium_wrap"])[0]
@@ -114,10 +107,10 @@ def test_an_oblique_ruler_is_pinched_first_along_its_axis_from_its_overhanging_e
 
 
 @pytest.mark.parametrize("name,yaw,overhang", [("ruler", 1.5708, 0.9), ("cd", 0.5, 0.35), ("ruler", 0.0, 0.35)])
-def test_no_extra_long_axis_approach_along_the_edge_on_a_disc_or_straight_across(store, name, yaw, overhang):
+def test_no_extra_long_axis_approach_along_the_edge_on_a_disc_or_straight_across(store, name, yaw, overhang, edge_sampler):
     """No long axis across the edge (a ruler lying along it, a CD), or one that an approach already
     takes (a ruler straight across the edge): the approaches stay as they were."""
-    world, s = _ruler_sampler(store, name, yaw, overhang)
+    world, s = edge_sampler(store, name, 0.0, -0.3, yaw, overhang)
     try:
         pinch = store.grasp_types(["edge_pinch"])[0]
         approaches = s.approaches(pinch)
