@@ -149,6 +149,24 @@ def test_table_top_is_at_table_height(world):
     assert world.hand_joint_names == ()
 
 
+def test_clear_removes_objects_and_constraints_and_sends_the_robot_home(hand_world):
+    w = hand_world
+    home = w.get_joints()
+    table, robot = w.table, w.robot
+    box = trimesh.creation.box((0.05, 0.05, 0.05))
+    a = w.add_object(box, 0.2, Pose((0.6, 0.0, TABLE_HEIGHT + 0.03)))
+    b = w.add_object(box, 0.2, Pose((0.6, 0.2, TABLE_HEIGHT + 0.03)))
+    w.create_fixed_constraint(a, -1, b, -1)
+    w.set_joints({"lbr_iiwa_joint_2": 0.4})
+    w.clear()
+    assert w.objects == {} and w._constraints == {} and w._p.getNumConstraints() == 0
+    assert sorted(w.bodies()) == sorted(x for x in (w.floor, w.pedestal, table, robot) if x >= 0)
+    assert w._p.getNumBodies() == len(w.bodies())
+    assert w.get_joints() == home and w.robot == robot and w.stats["resets"] == 0
+    c = w.add_object(box, 0.2, Pose((0.6, 0.0, TABLE_HEIGHT + 0.03)))  # usable again
+    assert set(w.objects) == {c}
+
+
 def test_box_dropped_on_table_rests_on_top(world):
     box = trimesh.creation.box((0.10, 0.08, 0.06))
     body = world.add_object(box, 0.5, Pose((0.6, -0.2, TABLE_HEIGHT + 0.1)), name="box")

@@ -136,7 +136,7 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
     joints : JointState
         Arm + hand joints of the adapted contact configuration.
     """
-    world.reset_simulation()
+    world.clear()  # kinematic only (the pushes run on physics_world)
     T0 = pose_to_matrix(pose_initial)
     body = world.add_object(mesh, mass, T0, friction=friction, visual=False)
     world.set_joints(joints)

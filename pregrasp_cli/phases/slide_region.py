@@ -15,10 +15,12 @@ up axis beyond :data:`MAX_TILT` (radians) plus the overhang outside its bounds (
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from pregrasp_cli.geometry import chord_midpoint, region_polygon_world, transform_points
-from pregrasp_cli.model import Manipulation, Scene
+from pregrasp_cli.model import FinalRegion, Manipulation, Pose, Scene, Table
 from pregrasp_cli.qp import clip_to_rectangle, polygon_area
 
 REACH = 0.78  # m, horizontal radius around the base axis where the hand works on the table
@@ -82,7 +84,11 @@ def _ccw(poly: np.ndarray) -> np.ndarray:
 
 def table_rectangle(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     """(2,) lower and upper world x-y corners of the table top."""
-    c, s = np.asarray(scene.table.center, float), np.asarray(scene.table.size[:2], float)
+    return _table_corners(scene.table)
+
+
+def _table_corners(table: Table) -> tuple[np.ndarray, np.ndarray]:
+    c, s = np.asarray(table.center, float), np.asarray(table.size[:2], float)
     return c - s / 2, c + s / 2
 
 
@@ -107,15 +113,8 @@ def final_region(manip: Manipulation, scene: Scene, vertices_world=None, *, leas
     (x of the near table edge used for the overhang, or None) and ``extent`` (object extent across it).
     """
     fr = manip.final_region
-    base = scene.robot.base_pose
-    poly = region_polygon_world(fr, base)
     lo, hi = table_rectangle(scene)
-    poly = _ccw(clip_to_rectangle(_ccw(poly), lo, hi)) if len(poly) else poly
-    centre = np.asarray(base.position[:2], float)
-    ang = np.linspace(0, 2 * np.pi, 32, endpoint=False)
-    disc = centre + REACH * np.column_stack([np.cos(ang), np.sin(ang)])
-    if len(poly) >= 3:
-        poly = clip_convex(poly, disc)
+    poly = np.array(_within_reach(fr, scene.robot.base_pose, scene.table), float).reshape(-1, 2)
     edge = extent = None
     if fr.overhang is not None and vertices_world is not None and len(poly) >= 3:
         # the near edge: the table side closest to the robot base (the region straddles it)
@@ -142,6 +141,21 @@ def final_region(manip: Manipulation, scene: Scene, vertices_world=None, *, leas
         "edge_x": edge,
         "extent": extent,
     }
+
+
+@functools.lru_cache(maxsize=256)
+def _within_reach(fr: FinalRegion, base: Pose, table: Table) -> tuple:
+    """The template's F in world x-y clipped to the table top and the arm's reach (a disc of
+    :data:`REACH`), as a tuple of (x, y) pairs: the part of :func:`final_region` that does not depend
+    on the object, memoised (a slide asks for it twice per target)."""
+    poly = region_polygon_world(fr, base)
+    poly = _ccw(clip_to_rectangle(_ccw(poly), *_table_corners(table))) if len(poly) else poly
+    centre = np.asarray(base.position[:2], float)
+    ang = np.linspace(0, 2 * np.pi, 32, endpoint=False)
+    disc = centre + REACH * np.column_stack([np.cos(ang), np.sin(ang)])
+    if len(poly) >= 3:
+        poly = clip_convex(poly, disc)
+    return tuple((float(x), float(y)) for x, y in np.asarray(poly, float).reshape(-1, 2))
 
 
 def pinch_offset(vertices_world, extent: float, overhang: float) -> float:

@@ -90,6 +90,9 @@ class FreeHand:
         self._masses = [(k, p.getDynamicsInfo(self.body, k)[0]) for k in self.links.values()]
         self._masses = [(k, m) for k, m in self._masses if m > 0]
         self.mass = float(sum(m for _, m in self._masses))
+        g = self.world.scene.gravity
+        self._links = [k for k, _ in self._masses if k >= 0]  # compensate_gravity's, fixed per hand
+        self._weights = [(k, [-m * c for c in g]) for k, m in self._masses]
         self.cid = world.create_fixed_constraint(self.body, -1, -1, -1, max_force=max_force)
         self.command(T_world_palm)
 
@@ -119,12 +122,12 @@ class FreeHand:
 
     def compensate_gravity(self) -> None:
         """Apply, for the next step, an upward force equal to each link's weight at its COM."""
-        p, g = self.world._p, self.world.scene.gravity
-        links = [k for k, _ in self._masses if k >= 0]
-        states = dict(zip(links, p.getLinkStates(self.body, links))) if links else {}
-        for link, m in self._masses:
-            pos = p.getBasePositionAndOrientation(self.body)[0] if link == -1 else states[link][0]
-            p.applyExternalForce(self.body, link, [-m * c for c in g], list(pos), pybullet.WORLD_FRAME)
+        p, body = self.world._p, self.body
+        states = p.getLinkStates(body, self._links) if self._links else ()
+        positions = {link: s[0] for link, s in zip(self._links, states)}
+        for link, force in self._weights:
+            pos = p.getBasePositionAndOrientation(body)[0] if link == -1 else positions[link]
+            p.applyExternalForce(body, link, force, pos, pybullet.WORLD_FRAME)
 
     def ignore(self, body: int) -> None:
         """No collision between any link of the hand and ``body`` (all its links; negative ids are skipped)."""

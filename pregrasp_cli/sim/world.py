@@ -167,6 +167,18 @@ class World(DynamicsMixin, CollisionMixin):
         self._p.resetSimulation()
         self._build(robot=robot)
 
+    def clear(self) -> None:
+        """Remove the added objects and constraints, the robot back home: :meth:`reset_simulation` without
+        reloading the robot (30 ms), for kinematic use only (its contact manifolds persist: pushes reset)."""
+        for cid in list(self._constraints):
+            self.remove_constraint(cid)
+        for body in list(self.objects):
+            self.remove_body(body)
+        if self.robot >= 0 and self.scene.robot.home is not None:
+            self.set_joints(self.scene.robot.home)
+        elif self.robot >= 0:  # as loaded
+            self.set_joints({n: 0.0 for n in self.joint_names}, couple=False)
+
     def scratch(self) -> World:
         """A second World with this one's scene and robot, on its own client without visual shapes,
         for simulations that must leave this World's state alone (the lift test empties its World).
