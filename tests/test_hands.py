@@ -33,7 +33,7 @@ from pregrasp_cli.hands import (
     resolve_arm,
     robot_urdf,
 )
-from pregrasp_cli.hands.urdf import combine_urdf, freeze_joints, parse_urdf, read_urdf
+from pregrasp_cli.hands.urdf import combine_urdf, parse_urdf, read_urdf
 from pregrasp_cli.model import HandSpec, Pose
 
 DEG = math.pi / 180
@@ -176,28 +176,6 @@ def test_reader_and_fk_agree_with_pybullet(client, name):
             pos, R = link_pose(client, body, links[f.tip_link])
             T = urdf.link_transform(f.tip_link, q)
             assert np.allclose(pos, T[:3, 3], atol=1e-6) and np.allclose(R, T[:3, :3], atol=1e-6)
-
-
-@pytest.mark.parametrize("name", ["five-finger", "three-digit"])
-def test_frozen_hand_keeps_every_link_where_the_joints_put_it(client, name, tmp_path):
-    spec = load_hand(name)
-    rng = np.random.default_rng(3)
-    q = {n: float(rng.uniform(lo, hi)) for n, (lo, hi) in joint_limits(spec).items()}
-    frozen = tmp_path / "frozen.urdf"
-    frozen.write_text(freeze_joints(spec.urdf, q))
-    assert not [j for j in read_urdf(frozen).joints.values() if j.movable]
-    body, joints, links = load_body(client, spec.urdf)
-    for n, v in q.items():
-        p.resetJointState(body, joints[n], v, physicsClientId=client)
-    rigid, rigid_joints, rigid_links = load_body(client, frozen)
-    assert set(rigid_links) == set(links) and set(rigid_joints) == set(joints)
-    for link, index in links.items():
-        pos, R = link_pose(client, body, index)
-        pos_f, R_f = link_pose(client, rigid, rigid_links[link])
-        assert np.allclose(pos, pos_f, atol=1e-9) and np.allclose(R, R_f, atol=1e-9), link
-    p.resetJointState(body, joints[next(iter(q))], 0.0, physicsClientId=client)  # the copy is independent
-    assert not np.allclose(link_pose(client, body, links[spec.fingers[0].tip_link])[0],
-                           link_pose(client, rigid, rigid_links[spec.fingers[0].tip_link])[0], atol=1e-6)
 
 
 def test_published_joint_limits():

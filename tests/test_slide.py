@@ -146,33 +146,6 @@ def test_low_hand_friction_does_not_reach_region(scene):
     assert "no trial reached F" in sec["reason"] or "outside F" in sec["reason"]
 
 
-def test_rigid_free_hand_has_no_joints_compliant_pads_and_floats_when_compensated(scene):
-    from pregrasp_cli.sim.free_hand import FreeHand
-
-    w, _ = _worlds(scene)
-    with w:
-        names = list(w.hand_joint_names)
-        q = {n: 0.5 * (lo + hi) for n, (lo, hi) in zip(names, w.joint_limits(names))}
-        drift = {}
-        for compensate in (True, False):
-            w.reset_simulation(robot=False)
-            T = make_transform([0.5, 0.2, 1.1])
-            hand = FreeHand(w, T, q, max_force=1.0, rigid=True, compliance=(1.0e4, 100.0))
-            assert hand.joints == {} and hand.mass > 0.5 and set(hand.links) <= set(w.link_index)
-            info = w._p.getDynamicsInfo(hand.body, hand.links[w.hand.fingers[0].tip_link])
-            assert info[9] == pytest.approx(1.0e4) and info[8] == pytest.approx(100.0)  # stiffness, damping
-            w.remove_constraint(hand.cid)  # free flight: only gravity and its compensation act
-            start = hand.palm_pose()
-            for _ in range(240):
-                if compensate:
-                    hand.compensate_gravity()
-                w.step()
-            end = hand.palm_pose()
-            drift[compensate] = (np.linalg.norm(end[:3, 3] - start[:3, 3]), rotation_angle(end[:3, :3], start[:3, :3]))
-        assert drift[True][0] < 1e-3 and drift[True][1] < 1e-3, drift  # the whole weight at the composite COM
-        assert drift[False][0] > 0.1  # it falls without
-
-
 def test_press_direction_top_or_side():
     assert np.allclose(sp.press_direction([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]), [0, 0, -1])
     side = sp.press_direction([[0.0, 1.0, 0.0], [0.1, 0.9, 0.1]])

@@ -347,39 +347,3 @@ def combine_urdf(
 def mount_transform(pose: Pose) -> np.ndarray:
     """(4, 4) ``T_flange_mount`` of a mount pose."""
     return make_transform(pose.position, pose.quat_xyzw)
-
-
-def freeze_joints(path: str | Path, positions) -> str:
-    """URDF text of the URDF at ``path`` with every movable joint made fixed at its value in
-    ``positions`` (name -> rad or m; 0 when absent): the joint's origin absorbs the motion about or
-    along its axis. Mesh file names become absolute. Links and their names are kept, so contacts
-    still name the link they touch; the body has no degree of freedom left."""
-    path = Path(path)
-    tree = ET.fromstring(path.read_text(encoding="utf-8"))
-    _rebase_meshes(tree, path.resolve().parent, None)
-    for joint in tree.findall("joint"):
-        kind = joint.get("type")
-        if kind not in MOVABLE_TYPES:
-            continue
-        origin = joint.find("origin")
-        axis = joint.find("axis")
-        xyz = _floats(None if origin is None else origin.get("xyz"), 3, (0.0, 0.0, 0.0), "origin xyz", path)
-        rpy = _floats(None if origin is None else origin.get("rpy"), 3, (0.0, 0.0, 0.0), "origin rpy", path)
-        a = np.asarray(_floats(None if axis is None else axis.get("xyz"), 3, (1.0, 0.0, 0.0), "axis", path), float)
-        a = a / max(float(np.linalg.norm(a)), 1e-12)
-        q = float(positions.get(joint.get("name"), 0.0))
-        T_motion = np.eye(4)
-        if kind == "prismatic":
-            T_motion[:3, 3] = q * a
-        else:
-            T_motion[:3, :3] = Rotation.from_rotvec(q * a).as_matrix()
-        T = rpy_transform(xyz, rpy) @ T_motion
-        if origin is None:
-            origin = ET.SubElement(joint, "origin")
-        origin.set("xyz", fmt_vec(T[:3, 3]))
-        origin.set("rpy", fmt_vec(Rotation.from_matrix(T[:3, :3]).as_euler("xyz")))
-        joint.set("type", "fixed")
-        for tag in ("axis", "limit", "dynamics", "mimic"):
-            for elem in joint.findall(tag):
-                joint.remove(elem)
-    return '<?xml version="1.0"?>\n' + ET.tostring(tree, encoding="unicode") + "\n"

@@ -8,8 +8,8 @@ finger still touches it, and the path is rejected if any joint moves more than
 ``max_joint_step`` (0.1 rad) between steps or finger contact is lost.
 
 :func:`push` (dynamics, Part C item 7 validation mode): on a fresh physics state, the object
-rests at its pose and a free copy of the hand (:class:`~pregrasp_cli.sim.free_hand.FreeHand`, its
-joints fixed at the adapted configuration, its contacts compliant: :data:`HAND_COMPLIANCE`) is moved along the palm poses of the verified path by a force-limited constraint at 240 Hz with 50
+rests at its pose and a free copy of the hand (:class:`~pregrasp_cli.sim.free_hand.FreeHand`) is
+moved along the palm poses of the verified path by a force-limited constraint at 240 Hz with 50
 solver iterations; the object moves only through contact forces (nothing attaches it, nothing
 teleports it). The hand presses with a controlled normal force: the constraint's target lies
 :data:`PRESS_DEPTH` into the object along the mean contact normal and its force limit is
@@ -54,9 +54,6 @@ MIN_PRESS_DEPTH = 0.0005  # m
 PRESS_DEPTH_SIDE = 0.004  # m: the same for a side push (the object moves along it)
 MIN_PRESS = 1.0  # N
 HAND_MASS_SCALE = 1.0  # the free hand's inertia scale (see FreeHand); 0.1 tracked closer but dragged worse (measured)
-RIGID_HAND = True  # the free hand's joints fixed at the adapted configuration (FreeHand ``rigid``)
-#: Its contacts' stiffness (N/m) and damping (N s/m): a 19 N press (a 1.5 kg box) sinks the pads 2 mm.
-HAND_COMPLIANCE = (1.0e4, 100.0)
 MAX_PRESS = 60.0  # N
 PRESS_MARGIN = 3.0
 ERP = 0.8  # contact and constraint error reduction: at pybullet's default 0.2 a thin object dragged under a
@@ -306,8 +303,7 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
     back = -max(0.0, float(backoff)) * unit
     start = palm[0].copy()
     start[:3, 3] += back
-    hand = FreeHand(world, start, hand_joints, max_force=f_n, mass_scale=HAND_MASS_SCALE, rigid=RIGID_HAND,
-                    compliance=HAND_COMPLIANCE)
+    hand = FreeHand(world, start, hand_joints, max_force=f_n, mass_scale=HAND_MASS_SCALE)
     for other in (world.table, world.floor, world.pedestal):
         hand.ignore(other)
     finger_links = {n for n in hand.links if n != world.hand.palm_link and not n.startswith(("rh_forearm", "rh_wrist"))}

@@ -13,8 +13,6 @@ so that the constraint saturates at ``max_force``: the normal force on the objec
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -56,25 +54,16 @@ class FreeHand:
     ``mass_scale`` scales every link's mass and inertia: the free hand stands for a hand held by a
     position-controlled arm, and a lighter body lets the force-limited constraint follow the path
     closely (a 1 kg hand under a 1 N limit lags by centimetres when it starts moving).
-
-    ``rigid`` loads the hand with its joints fixed at ``joints`` (no degree of freedom: a step
-    costs a quarter of the jointed hand's, whose 24 position motors dominate the solver);
-    ``compliance`` = (stiffness N/m, damping N s/m) makes its contacts soft, as finger pads and
-    position-held joints are (a rigid hand pressing on a light box bounced off it).
     """
 
     def __init__(self, world, T_world_palm, joints: Mapping[str, float], *, max_force: float,
-                 urdf: str | Path | None = None, mass_scale: float = 1.0, rigid: bool = False,
-                 compliance: tuple[float, float] | None = None):
+                 urdf: str | Path | None = None, mass_scale: float = 1.0):
         self.world = world
         p = world._p
         path = Path(urdf) if urdf is not None else hand_urdf_path(world)
         with silence_stdout():
-            if rigid:
-                self.body = _load_frozen(p, path, joints)
-            else:
-                self.body = p.loadURDF(str(path), [0, 0, 0], [0, 0, 0, 1], useFixedBase=False,
-                                       flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+            self.body = p.loadURDF(str(path), [0, 0, 0], [0, 0, 0, 1], useFixedBase=False,
+                                   flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
         self.links: dict[str, int] = {p.getBodyInfo(self.body)[0].decode(): -1}
         self.joints: dict[str, int] = {}
         for j in range(p.getNumJoints(self.body)):
@@ -85,9 +74,6 @@ class FreeHand:
         fr = world.scene.friction.hand_object
         for link in self.links.values():
             p.changeDynamics(self.body, link, lateralFriction=fr)
-            if compliance is not None:
-                p.changeDynamics(self.body, link, contactStiffness=float(compliance[0]),
-                                 contactDamping=float(compliance[1]))
             info = p.getDynamicsInfo(self.body, link)
             if info[0] > 0 and mass_scale != 1.0:
                 p.changeDynamics(self.body, link, mass=info[0] * mass_scale,
@@ -107,10 +93,6 @@ class FreeHand:
         g = self.world.scene.gravity
         self._links = [k for k, _ in self._masses if k >= 0]  # compensate_gravity's, fixed per hand
         self._weights = [(k, [-m * c for c in g]) for k, m in self._masses]
-        self._com_in_base = None  # a rigid hand's centre of mass in its base's COM frame
-        if not self.joints:
-            self._com_in_base = self._composite_com()
-            self._weights = [(-1, [-self.mass * c for c in g])]
         self.cid = world.create_fixed_constraint(self.body, -1, -1, -1, max_force=max_force)
         self.command(T_world_palm)
 
@@ -138,26 +120,9 @@ class FreeHand:
         T[:3, 3] += np.asarray(press, dtype=float)
         self.world.change_constraint(self.cid, child_frame=T)
 
-    def _composite_com(self) -> np.ndarray:
-        """(3,) centre of mass of all links in the base's COM frame (constant for a rigid hand)."""
-        p = self.world._p
-        states = p.getLinkStates(self.body, self._links, computeForwardKinematics=True) if self._links else ()
-        pos, orn = p.getBasePositionAndOrientation(self.body)
-        where = {-1: pos, **{k: st[0] for k, st in zip(self._links, states)}}
-        com = sum(m * np.asarray(where[k], float) for k, m in self._masses) / self.mass
-        R = np.asarray(p.getMatrixFromQuaternion(orn), float).reshape(3, 3)
-        return R.T @ (com - np.asarray(pos, float))
-
     def compensate_gravity(self) -> None:
-        """Apply, for the next step, an upward force equal to each link's weight at its COM (a rigid
-        hand: the whole weight at the composite COM, the same net force and moment)."""
+        """Apply, for the next step, an upward force equal to each link's weight at its COM."""
         p, body = self.world._p, self.body
-        if self._com_in_base is not None:
-            pos, orn = p.getBasePositionAndOrientation(body)
-            R = np.asarray(p.getMatrixFromQuaternion(orn), float).reshape(3, 3)
-            at = np.asarray(pos, float) + R @ self._com_in_base
-            p.applyExternalForce(body, -1, self._weights[0][1], at.tolist(), pybullet.WORLD_FRAME)
-            return
         states = p.getLinkStates(body, self._links) if self._links else ()
         positions = {link: s[0] for link, s in zip(self._links, states)}
         for link, force in self._weights:
@@ -196,19 +161,6 @@ class FreeHand:
             name = names.get(r[3], "?")
             out[name] = out.get(name, 0.0) + float(r[9])
         return out
-
-
-def _load_frozen(p, path: Path, joints: Mapping[str, float]) -> int:
-    """Load the hand URDF at ``path`` with its joints fixed at ``joints`` (:func:`hands.urdf.freeze_joints`)."""
-    from pregrasp_cli.hands.urdf import freeze_joints  # same layer, no pybullet there
-
-    fd, name = tempfile.mkstemp(suffix=".urdf", prefix="pregrasp_rigid_hand_")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(freeze_joints(path, joints))
-        return p.loadURDF(name, [0, 0, 0], [0, 0, 0, 1], useFixedBase=False, flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
-    finally:
-        os.unlink(name)
 
 
 __all__ = ["FINGER_FORCE", "FreeHand", "ghost_robot", "hand_urdf_path", "stiff_contacts"]
