@@ -125,7 +125,7 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
     Parameters
     ----------
     world : World
-        Kinematic World (table + robot); it is reset and gets the object.
+        Kinematic World (table + robot); it is cleared (:meth:`World.clear`) and gets the object.
     physics_world : World
         World for the dynamic pushes (reset before each).
     manip : Manipulation
