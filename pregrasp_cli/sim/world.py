@@ -174,10 +174,13 @@ class World(DynamicsMixin, CollisionMixin):
             self.remove_constraint(cid)
         for body in list(self.objects):
             self.remove_body(body)
-        if self.robot >= 0 and self.scene.robot.home is not None:
-            self.set_joints(self.scene.robot.home)
-        elif self.robot >= 0:  # as loaded
-            self.set_joints({n: 0.0 for n in self.joint_names}, couple=False)
+        if self.robot >= 0:
+            self._go_home()
+
+    def _go_home(self) -> None:
+        """The robot at the scene's home joints, or at zero (as loaded) when the scene has none."""
+        home = self.scene.robot.home
+        self.set_joints(home if home is not None else {n: 0.0 for n in self.joint_names}, couple=home is not None)
 
     def scratch(self) -> World:
         """A second World with this one's scene and robot, on its own client without visual shapes,
@@ -238,8 +241,7 @@ class World(DynamicsMixin, CollisionMixin):
             p.changeDynamics(self.robot, link, collisionMargin=COLLISION_MARGIN)
             p.changeDynamics(self.robot, link, lateralFriction=fr.hand_object)
         self._self_collision_pairs()
-        if scene.robot.home is not None:
-            self.set_joints(scene.robot.home)
+        self._go_home()
 
     def _index_robot(self) -> None:
         p, r = self._p, self.robot
