@@ -2,8 +2,8 @@
 
 Runs the 8 bundled test objects x ``--poses`` poses (default 1: a reduced run) through
 :func:`pregrasp_cli.phases.plan.run_plans` twice: the pre-grasp planner and the direct-grasp
-baseline, with ``--workers`` processes (default 2) and the bench's defaults (trial timeout 600 s,
-direct cap 20 s per grasp type). Prints on stdout: the median and mean wall time per trial of each
+baseline, with ``--workers`` processes (default 2) and the bench's defaults (work budget
+``constants.SIM_BUDGET`` simulated s, trial timeout 600 s, direct cap 20 s per grasp type). Prints on stdout: the median and mean wall time per trial of each
 method (from the plans' timings), the batch's wall time, successes, and the extrapolated wall time of
 the full Table 2 (8 x 18 trials per method) with the same number of workers:
 ``batch wall time x 18 / poses``. The extrapolation assumes the other poses cost what the measured
@@ -29,6 +29,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--direct-time-cap", type=float, default=20.0)
     ap.add_argument("--timeout", type=float, default=600.0)
+    ap.add_argument("--sim-budget", type=float, default=None, help="simulated s per trial (default: SIM_BUDGET)")
     ap.add_argument("--skip-direct", action="store_true")
     args = ap.parse_args()
     tmp = tempfile.mkdtemp(prefix="bench_plan_")
@@ -47,7 +48,7 @@ def main() -> None:
     scene = assets.load_scene(constants.DEFAULT_SCENE)
     objects = assets.discover_objects([constants.BUNDLED_OBJECTS])
     jobs = jobs_for(objects, args.poses, scene=scene)
-    config = PlanConfig(budget=args.timeout * 2 / 3, direct_time_cap=args.direct_time_cap)
+    config = PlanConfig(sim_budget=args.sim_budget or constants.SIM_BUDGET, direct_time_cap=args.direct_time_cap)
     base = PlanSettings(scene_path=str(constants.DEFAULT_SCENE), config=config)
     modes = ["pregrasp"] + ([] if args.skip_direct else ["direct"])
     for mode in modes:

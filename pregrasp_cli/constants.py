@@ -38,6 +38,12 @@ SURFACE_TOLERANCE_DECOMPOSED = 0.005
 #: Meshes whose largest extent exceeds this (in metres) are taken to be in millimetres.
 MAX_OBJECT_EXTENT = 5.0
 
+#: Default work budget of a `plan` trial, in simulated seconds of physics (every push and lift of the
+#: trial, 240 steps each): no new fallback attempt starts after it. Counted in physics steps rather
+#: than on a clock, so that a plan is the same on any machine under any load. A trial here runs about
+#: 3 simulated seconds per wall-clock second (one core), so 180 s take about a minute.
+SIM_BUDGET = 180.0
+
 
 def user_data_dir() -> Path:
     """Per-user data directory (``$XDG_DATA_HOME/pregrasp``), never inside site-packages."""

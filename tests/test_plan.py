@@ -37,7 +37,7 @@ def strip(x):
 @pytest.fixture
 def settings(tmp_env):
     return P.PlanSettings(scene_path=str(constants.DEFAULT_SCENE), seed=0,
-                          config=P.PlanConfig(budget=30.0, max_preshapes=2))
+                          config=P.PlanConfig(sim_budget=90.0, max_preshapes=2))
 
 
 @pytest.fixture
@@ -81,8 +81,8 @@ def test_jobs_for_orders_objects_and_poses_and_swaps_labels():
 def test_plan_config_rejects_bad_bounds():
     with pytest.raises(Exception, match="max-targets"):
         P.PlanConfig(max_targets=0)
-    with pytest.raises(Exception, match="budget"):
-        P.PlanConfig(budget=-1.0)
+    with pytest.raises(Exception, match="sim-budget"):
+        P.PlanConfig(sim_budget=-1.0)
 
 
 def test_single_class_store_holds_every_preshape(state):
@@ -282,17 +282,24 @@ def test_cli_plan_to_stdout_is_json_lines(tmp_env):
 
 @pytest.mark.slow
 def test_workers_give_the_same_files_as_one_worker(settings):
-    # no budget: a wall-clock budget (or a timeout that fires) makes the output depend on the machine's load
+    # the work budget counts physics steps, so it cuts every run at the same attempt: the bat at pose 1
+    # fails its first attempt (8505 physics steps, 35 simulated s, when this test was written) and the
+    # budget stops it there
     import dataclasses
 
-    settings = dataclasses.replace(settings, config=P.PlanConfig(budget=None, max_preshapes=2))
-    jobs = [job("cookie_tin", 0), job("dictionary", 1), job("baseball_bat", 0)]
+    settings = dataclasses.replace(settings, config=P.PlanConfig(sim_budget=30.0, max_preshapes=2))
+    jobs = [job("cookie_tin", 0), job("dictionary", 1), job("baseball_bat", 1)]
     one = P.run_plans(jobs, settings, workers=1, timeout=120)
     two = P.run_plans(jobs, settings, workers=2, timeout=120)
     here = P.run_plans(jobs, settings, workers=0)
     for (j1, a), (j2, b), (j3, c) in zip(one, two, here):
         assert j1 == j2 == j3
         assert strip(a) == strip(b) == strip(c)
+        info = a["plan"]
+        assert sum(x["physics_steps"] for x in info["attempts"]) <= info["physics_steps"]
+    bat = one[2][1]["plan"]
+    assert [f["kind"] for f in bat["fallbacks"]] == ["budget"] and len(bat["attempts"]) == 1
+    assert bat["physics_steps"] * P.TIME_STEP > 30.0
 
 
 def _env(tmp_env):

@@ -9,10 +9,12 @@ import click
 
 from pregrasp_cli.cli.base import cli, emit_json
 from pregrasp_cli.console import get_console
+from pregrasp_cli.constants import SIM_BUDGET
 
-#: Default seconds after which a `plan` trial is stopped and recorded as failed. Chosen so that the
-#: default run (8 bundled objects x 1 pose on 2 cores) stays near 3 minutes even when every trial fails.
-PLAN_TRIAL_TIMEOUT = 45.0
+#: Default seconds after which a `plan` trial is stopped and recorded as failed: a guard against a
+#: trial that hangs, well above what the work budget (constants.SIM_BUDGET, about a minute here) lets
+#: a trial run, since a timeout that fires makes the plan depend on the machine's speed and load.
+PLAN_TRIAL_TIMEOUT = 150.0
 #: Default seconds per `bench` trial (single-class: its cap + 60 s).
 BENCH_TRIAL_TIMEOUT = 600.0
 SINGLE_CLASS_CAP = 900.0  # s, method.md A10 / Part C 19
@@ -89,12 +91,18 @@ def _render(plan, path: Path, console) -> None:
         console.print(f"render: {path.name}: {exc}", markup=False)
 
 
-def _config(budget, max_targets, max_manipulations, max_preshapes, max_restarts, **extra):
+def _config(sim_budget, max_targets, max_manipulations, max_preshapes, max_restarts, **extra):
     from pregrasp_cli.phases.plan import PlanConfig
 
     return PlanConfig(max_targets=max_targets, max_manipulations=max_manipulations, max_preshapes=max_preshapes,
                       max_restarts=max_restarts,
-                      budget=budget, **extra)
+                      sim_budget=sim_budget, **extra)
+
+
+_sim_budget_option = click.option(
+    "--sim-budget", type=float, default=SIM_BUDGET, show_default=True,
+    help="Simulated seconds of physics per trial (every push and lift, 240 steps each) after which no new fallback "
+         "attempt starts. Counted in steps, so a plan does not depend on the machine's speed or load (0: none).")
 
 
 def _config_options(f):
@@ -129,16 +137,16 @@ def _config_options(f):
 @_workers_option
 @click.option("--resume", is_flag=True, help="Skip trials whose plan file in the output folder is complete.")
 @click.option("--trial-timeout", type=float, default=PLAN_TRIAL_TIMEOUT, show_default=True,
-              help="Seconds after which a trial is stopped and recorded as failed (0: none).")
-@click.option("--budget", type=float, default=None,
-              help="Seconds per trial after which no new fallback attempt starts (default: 2/3 of --trial-timeout).")
+              help="Wall-clock seconds after which a trial is stopped and recorded as failed (0: none): a guard against "
+                   "hangs; --sim-budget is what bounds a trial's work.")
+@_sim_budget_option
 @_config_options
 @click.option("--category", "force_category", default=None, help="Force this category for every object.")
 @click.option("--mass", type=float, default=None, help="Mass in kg for every object (overrides sidecars).")
 @click.option("--render", is_flag=True, help="Write a PNG keyframe strip beside each plan.")
 @click.option("--db", "db_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Template database file (default: $PREGRASP_DB, else created from the shipped templates).")
-def plan_cmd(paths, output, scene_path, hand, poses, seed, workers, resume, trial_timeout, budget, max_targets,
+def plan_cmd(paths, output, scene_path, hand, poses, seed, workers, resume, trial_timeout, sim_budget, max_targets,
              max_manipulations, max_preshapes, max_restarts, force_category, mass, render, db_path) -> None:
     """Plan the objects (MESH or DIR...; default: the bundled test objects) on a scene, every phase.
 
@@ -166,9 +174,7 @@ def plan_cmd(paths, output, scene_path, hand, poses, seed, workers, resume, tria
     if resume and out == "-":
         raise click.UsageError("--resume needs an output folder")
     timeout = trial_timeout if trial_timeout and trial_timeout > 0 else None
-    if budget is None and timeout is not None:
-        budget = timeout * 2 / 3
-    config = _config(budget, max_targets, max_manipulations, max_preshapes, max_restarts)
+    config = _config(sim_budget or None, max_targets, max_manipulations, max_preshapes, max_restarts)
     settings = PlanSettings(scene_path=str(scene_file), db_path=None if db_path is None else str(db_path),
                             hand=hand, seed=seed, config=config)
     jobs = jobs_for(objects, poses, scene=scene, mass=mass)
@@ -228,15 +234,15 @@ def _print_summary(summary, title: str) -> None:
 @click.option("--resume", is_flag=True, help="Skip trials whose plan file is complete.")
 @click.option("--trial-timeout", type=float, default=BENCH_TRIAL_TIMEOUT, show_default=True,
               help="Seconds per trial before it is stopped and recorded as failed (single-class: at least its cap).")
-@click.option("--budget", type=float, default=None,
-              help="Seconds per pre-grasp trial after which no new fallback starts (default: 2/3 of the timeout).")
+@_sim_budget_option
 @click.option("--single-class-cap", type=float, default=SINGLE_CLASS_CAP, show_default=True,
-              help="Seconds per single-class trial (the paper: 15 min).")
+              help="Work budget of a single-class trial in simulated seconds, as --sim-budget (the paper caps a trial at "
+                   "15 min of wall-clock; here 900 simulated s take about 5 min).")
 @click.option("--direct-time-cap", type=float, default=20.0, show_default=True,
               help="Seconds per grasp type of the direct baseline (the paper: 20 s).")
 @_config_options
 @click.option("--db", "db_path", type=click.Path(dir_okay=False, path_type=Path), default=None)
-def bench_cmd(experiment, poses, seed, workers, output, objects_path, scene_path, hand, resume, trial_timeout, budget,
+def bench_cmd(experiment, poses, seed, workers, output, objects_path, scene_path, hand, resume, trial_timeout, sim_budget,
               single_class_cap, direct_time_cap, max_targets, max_manipulations, max_preshapes, max_restarts,
               db_path) -> None:
     """Reproduce the experiments (method.md A10, A12): the tables beside the published numbers.
@@ -257,15 +263,14 @@ def bench_cmd(experiment, poses, seed, workers, output, objects_path, scene_path
     with TemplateStore.open(db_path) as store:
         load_classifier(store, seed)
     timeout = trial_timeout if trial_timeout and trial_timeout > 0 else None
-    budget = budget if budget is not None else (None if timeout is None else timeout * 2 / 3)
-    base = _config(budget, max_targets, max_manipulations, max_preshapes, max_restarts,
+    base = _config(sim_budget or None, max_targets, max_manipulations, max_preshapes, max_restarts,
                    direct_time_cap=direct_time_cap)
     settings = PlanSettings(scene_path=str(scene_file), db_path=None if db_path is None else str(db_path), hand=hand,
                             seed=seed, config=base)
     runs = {  # experiment -> method -> (settings, misclassify)
         "table2": {"pregrasp": (settings, False), "direct": (dataclasses.replace(settings, mode="direct"), False)},
         "single-class": {"pregrasp": (dataclasses.replace(settings, config=dataclasses.replace(
-            base, single_class=True, preshape_order="random", budget=single_class_cap)), False)},
+            base, single_class=True, preshape_order="random", sim_budget=single_class_cap)), False)},
         "misclassified": {"pregrasp": (settings, True),
                           "direct (class context)": (dataclasses.replace(settings, mode="direct_context"), True)},
     }

@@ -15,7 +15,9 @@ Control flow of :func:`plan_trial` (one object at one pose; phase ``plan``):
    no path in ``max_targets`` targets would most likely fail again), ``another_manipulation`` (the next
    slide manipulation of M_t = O.M ∩ S.M), ``next_preshape`` (the best candidate of the next-ranked
    adapted preshape), then a reported failure. ``PlanConfig`` bounds each level and the whole trial
-   (``budget``: no new attempt starts after it).
+   (``sim_budget``: no new attempt starts once the trial's simulations, pushes and lifts, have run
+   that many simulated seconds; counted in physics steps, not on a clock, so that the same inputs and
+   seed give the same plan on any machine under any load; each attempt records its ``physics_steps``).
 5. Restart (A4 step 3): when an attempt's slide missed F but was performed (the best trial by Qm)
    with the object left upright and at least ``RESTART_QM_GAIN`` closer to F by Qm, the trial adapts
    again with the object where that slide left it and starts a new round of attempts from there (the
@@ -49,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from pregrasp_cli import assets
+from pregrasp_cli.constants import SIM_BUDGET
 from pregrasp_cli.errors import InputError
 from pregrasp_cli.model import JointState, Pose, Scene
 from pregrasp_cli.phases.adapt import AdaptConfig, adapt_plan
@@ -63,7 +66,7 @@ from pregrasp_cli.phases.slide import choose_manipulation, finish_slide_plan, sl
 from pregrasp_cli.phases.trajectory import plan_trajectory
 from pregrasp_cli.planio import advance, new_plan
 from pregrasp_cli.store import SINGLE_CLASS, SingleClassStore
-from pregrasp_cli.sim import silence_stdout
+from pregrasp_cli.sim import TIME_STEP, silence_stdout
 
 #: The forced misclassification of A10 / Table 5: O0 <-> O1 and O2 <-> O3.
 SWAP = {"flat": "light_box", "light_box": "flat", "heavy_box": "cylinder", "cylinder": "heavy_box"}
@@ -80,7 +83,7 @@ class PlanConfig:
     max_targets: int = 2  # slides per (preshape, manipulation): the first + "another target in F"
     max_manipulations: int = 2
     max_preshapes: int = 3
-    budget: float | None = None  # no new attempt after this many seconds of the trial
+    sim_budget: float | None = SIM_BUDGET  # no new attempt after this many simulated seconds of physics
     grasp_max_level: int | None = None  # None: the grasp phase's default
     segment_time: float = 5.0  # safety cap per RRT-Connect segment (iterations bound it first)
     preshape_order: str = "rank"  # "rank" (Qp, attempt 0 = the pipeline) or "random" (single-class)
@@ -95,8 +98,8 @@ class PlanConfig:
                 raise InputError(f"must be an integer >= 1, got {v!r}", field=f"--{name.replace('_', '-')}")
         if not (isinstance(self.max_restarts, int) and self.max_restarts >= 0):
             raise InputError(f"must be an integer >= 0, got {self.max_restarts!r}", field="--max-restarts")
-        if self.budget is not None and not self.budget > 0:
-            raise InputError(f"must be > 0, got {self.budget}", field="--budget")
+        if self.sim_budget is not None and not self.sim_budget > 0:
+            raise InputError(f"must be > 0, got {self.sim_budget}", field="--sim-budget")
         if self.preshape_order not in ("rank", "random"):
             raise InputError(f"must be rank or random, got {self.preshape_order!r}", field="preshape_order")
 
@@ -172,13 +175,15 @@ def plan_trial(trial, classifier, store, config: PlanConfig | None = None, *, fo
     category = plan0["classify"]["category"]
     report(advance(plan0, "plan"))
     world, physics = open_world(trial), open_world(trial)
+    steps = lambda: world.stats["steps"] + physics.stats["steps"]  # noqa: E731  (the scratch World shares world's)
     try:
         adapted = adapt_plan(plan0, source, store, world=world, pose_index=trial.pose_index, config=config.adapt)
         report(advance(adapted, "plan"))
         trial = trial_from_plan(adapted, source)
         if not _usable(adapted["adapt"]):
-            return _finish(_Run(first=adapted), config, t_start, reason=f"adapt: {adapted['result']['reason']}")
-        return _attempts(adapted, trial, store, category, config, world, physics, t_start, report, source)
+            return _finish(_Run(first=adapted, steps=steps), config, t_start,
+                           reason=f"adapt: {adapted['result']['reason']}")
+        return _attempts(adapted, trial, store, category, config, world, physics, t_start, report, source, steps)
     finally:
         world.close()
         physics.close()
@@ -189,6 +194,7 @@ class _Run:
     """What the attempts of one trial accumulate, across restarts (A4 step 3)."""
 
     first: dict  # the first adapt plan (its classify/adapt timings, the object's initial pose)
+    steps: Callable[[], int] = lambda: 0  # physics steps the trial's Worlds have run so far
     attempts: list[dict] = field(default_factory=list)
     fallbacks: list[dict] = field(default_factory=list)
     plans: list[dict] = field(default_factory=list)  # the furthest plan of every attempt
@@ -205,8 +211,8 @@ def _restartable(s_plan: dict) -> bool:
     return bool(performed.get("upright")) and float(s["qm"]) >= float(s.get("qm_initial", np.inf)) + RESTART_QM_GAIN
 
 
-def _attempts(adapted, trial, store, category, config, world, physics, t_start, report, source):
-    run = _Run(first=adapted)
+def _attempts(adapted, trial, store, category, config, world, physics, t_start, report, source, steps):
+    run = _Run(first=adapted, steps=steps)
     while True:
         again = _pass(adapted, trial, store, category, config, world, physics, t_start, report, source, run)
         if again is None:
@@ -251,16 +257,17 @@ def _pass(adapted, trial, store, category, config, world, physics, t_start, repo
         if kind != "initial":
             if (k, manip.name, t) in done or (t > 0 and (k, manip.name) not in slide_ok):
                 continue
-        if config.budget is not None and time.perf_counter() - t_start > config.budget and attempts:
+        if config.sim_budget is not None and run.steps() * TIME_STEP > config.sim_budget and attempts:
             run.fallbacks.append({"kind": "budget", "attempt": len(attempts),
-                                  "because": f"planning budget of {config.budget:g} s used up"})
+                                  "because": f"budget of {config.sim_budget:g} simulated s used up "
+                                             f"({run.steps()} physics steps)"})
             return None
         if kind != "initial":
             kind = ("another_target" if previous is not None and previous[:2] == (k, manip.name) else
                     "another_manipulation" if previous is not None and previous[0] == k else "next_preshape")
         if previous is None:
             kind = "initial" if r == 0 else "restart"
-        t0 = time.perf_counter()
+        t0, steps0 = time.perf_counter(), run.steps()
         if k < 0:
             s_plan = slide_plan(adapted, world, physics, store, source=source)
             k, manip = s_plan["slide"]["candidate"], store.get("manipulation", s_plan["slide"]["manipulation"])
@@ -291,6 +298,7 @@ def _pass(adapted, trial, store, category, config, world, physics, t_start, repo
             rec["reason"] = f"{stage}: {best_plan['result']['reason']}"
         rec["sections_sha256"] = {"slide": section_digest(s), "grasp": section_digest(best_plan.get("grasp"))}
         rec["timings"]["total"] = time.perf_counter() - t0
+        rec["physics_steps"] = run.steps() - steps0
         attempts.append(rec)
         run.plans.append(best_plan)
         previous = (k, manip.name)
@@ -392,7 +400,7 @@ def _finish(run: _Run, config, t_start, *, reason: str | None = None, partial: b
     info = {"mode": "pregrasp", "attempts": attempts, "fallbacks": fallbacks, "chosen_attempt": chosen,
             "restarts": [{k: v for k, v in x.items() if k != "adapt_seconds"} for x in restarts],
             "grasped_without_slide": bool(success and slide_sec.get("already_in_region")),
-            "config": config.to_dict(), "complete": not partial, "timed_out": False,
+            "config": config.to_dict(), "complete": not partial, "timed_out": False, "physics_steps": run.steps(),
             "phases_run": [p for p in ("classify", "adapt", "slide", "grasp", "trajectory") if p in out]}
     out["plan"] = info
     if success:
