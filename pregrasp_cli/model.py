@@ -49,6 +49,13 @@ def _encode(value: Any) -> Any:
     return value
 
 
+#: item checks that pass exactly the values _decode takes unchanged (any other goes the slow way, to its error)
+_FAST_ITEMS = {
+    float: lambda v: type(v) is int or (type(v) is float and math.isfinite(v)),
+    str: lambda v: type(v) is str,
+}
+
+
 def _decode(tp: Any, value: Any, where: str, file: str | None, strict: bool) -> Any:
     """Turn JSON/YAML data ``value`` into type ``tp``; raise InputError naming ``where``."""
     origin = typing.get_origin(tp)
@@ -78,6 +85,9 @@ def _decode(tp: Any, value: Any, where: str, file: str | None, strict: bool) -> 
         if not isinstance(value, list | tuple):
             raise fail("a list")
         if len(args) == 2 and args[1] is Ellipsis:
+            fast = _FAST_ITEMS.get(args[0])  # a joint state's 30 names and positions: no per-item call
+            if fast is not None and all(map(fast, value)):
+                return tuple(float(v) for v in value) if args[0] is float else tuple(value)
             return tuple(_decode(args[0], v, f"{where}[{i}]", file, strict) for i, v in enumerate(value))
         if len(value) != len(args):
             raise fail(f"a list of {len(args)} numbers")

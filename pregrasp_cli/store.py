@@ -123,6 +123,8 @@ class TemplateStore:
         self.path = path
         self._engine = engine
         self._parsed: dict[str, Entry] = {}  # content_hash -> parsed entry
+        self._got: dict[tuple[str, str], Record] = {}  # (kind, name) -> record, while _stamp holds
+        self._stamp: tuple | None = None
 
     # ---------------------------------------------------------------------------- opening
 
@@ -244,6 +246,7 @@ class TemplateStore:
                     with conn.begin():
                         result = body(conn)
                     conn.info.pop("pregrasp_write", None)
+                self._stamp = None  # our own write: read again (whatever the file times say)
                 return result
             except OperationalError as exc:
                 if not _is_locked(exc) or attempt == WRITE_RETRIES - 1:
@@ -298,8 +301,33 @@ class TemplateStore:
         """All categories, by name."""
         return [e.record for e in self.entries(kind="category")]
 
+    def _file_stamp(self) -> tuple:
+        """(mtime_ns, size) of the database file and its write-ahead log: any commit, by this process or
+        another, changes one of them (a WAL commit appends frames; a checkpoint rewrites the file)."""
+        out = []
+        for path in (self.path, Path(f"{self.path}-wal")):
+            try:
+                st = os.stat(path)
+                out.append((st.st_mtime_ns, st.st_size, st.st_ino))
+            except OSError:
+                out.append(None)
+        return tuple(out)
+
     def get(self, kind: str, name: str) -> Record:
-        """The model record of one entry; TemplateError if there is none."""
+        """The model record of one entry; TemplateError if there is none.
+
+        Records read are kept while the database's files are unchanged (:meth:`_file_stamp`): a slide
+        reads about 35, and a read costs a new SQLite connection (0.5 ms)."""
+        stamp = self._file_stamp()
+        if stamp != self._stamp:
+            self._got.clear()
+            self._stamp = stamp
+        record = self._got.get((kind, name))
+        if record is None:
+            record = self._got[(kind, name)] = self._get(kind, name)
+        return record
+
+    def _get(self, kind: str, name: str) -> Record:
         try:
             with self._read() as conn:
                 row = conn.execute(

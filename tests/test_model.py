@@ -123,6 +123,17 @@ def test_non_finite_and_non_numbers_refused(bad):
         Pose.from_dict({"position": [0.0, bad, 0.0]})
 
 
+@pytest.mark.parametrize("bad", [float("nan"), float("-inf"), True, None, "0.1"])
+def test_a_bad_item_of_a_long_tuple_is_named_by_index(bad):
+    # tuples of any length (a joint state's 30 positions) take a fast path when every item is plain
+    with pytest.raises(InputError, match=r"^j.json: joints.positions\[2\]: expected a"):
+        JointState.from_dict({"names": ["a", "b", "c"], "positions": [0.0, 1, bad]}, file="j.json", where="joints")
+    with pytest.raises(InputError, match=r"joints.names\[1\]: expected a string"):
+        JointState.from_dict({"names": ["a", 3, "c"], "positions": [0.0, 1, 2.0]}, file="j.json", where="joints")
+    ok = JointState.from_dict({"names": ["a", "b", "c"], "positions": [0.0, 1, 2.5]})
+    assert ok.positions == (0.0, 1.0, 2.5) and all(type(v) is float for v in ok.positions)
+
+
 def test_validation_in_post_init_reports_the_field():
     with pytest.raises(InputError, match="mass"):
         ExampleObject.from_dict({"name": "x", "category": "flat", "mesh": "x.obj", "mass": 0.0}, file="x.yaml")

@@ -180,6 +180,32 @@ def test_box_dropped_on_table_rests_on_top(world):
     assert not world.in_collision(body)
 
 
+def test_weight_applied_as_a_force_with_gravity_off_is_gravity_exactly(world):
+    # the push (slide_physics.push) turns the client's gravity off and applies the object's weight itself:
+    # a box tipping over the table's edge must move bit for bit as under gravity
+    box = trimesh.creation.box((0.10, 0.08, 0.06))
+
+    def drop(own_weight: bool) -> list:
+        world.reset_simulation()
+        body = world.add_object(box, 0.5, Pose((0.6, -0.2, TABLE_HEIGHT + 0.1), (0.1, 0.2, 0.3, 0.927)))
+        world.set_body_velocity(body, (0.3, 0.0, 0.0), (0.0, 2.0, 0.0))
+        if own_weight:
+            world.set_gravity((0.0, 0.0, 0.0))
+        weight = world.dynamics(body)["mass"] * np.asarray(world.scene.gravity, float)
+        poses = []
+        for _ in range(240):
+            if own_weight:
+                world.apply_force(body, weight)
+            world.step()
+            poses.append(world.body_link_pose(body, -1).tolist())
+        world.set_gravity()
+        return poses
+
+    under_gravity = drop(False)
+    assert under_gravity == drop(True)
+    assert under_gravity[-1][2][3] < TABLE_HEIGHT + 0.05  # it fell and landed: the test saw contacts
+
+
 def test_object_pose_is_the_mesh_frame_not_the_com(world):
     mesh = trimesh.creation.box((0.1, 0.1, 0.1))
     mesh.apply_translation((0.2, 0.0, 0.0))  # mesh frame 0.2 m from the centroid

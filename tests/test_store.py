@@ -186,6 +186,23 @@ def test_upsert_changes_hash_and_examples_hash(store, tmp_path):
     assert store.examples_hash() != ex_before
 
 
+def test_get_sees_another_process_s_import(store, tmp_path):
+    # get keeps the records it read while the database files are unchanged; an import by another
+    # process (here a second store on the same file, then a real subprocess) must show at once
+    assert store.get("example_object", "credit_card").mass == 0.005
+    assert store.get("example_object", "credit_card") is store.get("example_object", "credit_card")
+    src = (TEMPLATES / "flat/credit_card.yaml").read_text()
+    (tmp_path / "credit_card.yaml").write_text(src.replace("mass: 0.005", "mass: 0.006"))
+    with TemplateStore.open(store.path) as other:
+        other.import_paths([tmp_path / "credit_card.yaml"])
+    assert store.get("example_object", "credit_card").mass == 0.006
+    (tmp_path / "credit_card.yaml").write_text(src.replace("mass: 0.005", "mass: 0.007"))
+    code = ("import sys; from pregrasp_cli.store import TemplateStore; "
+            "TemplateStore.open(sys.argv[1]).import_paths([sys.argv[2]])")
+    subprocess.run([sys.executable, "-c", code, str(store.path), str(tmp_path / "credit_card.yaml")], check=True)
+    assert store.get("example_object", "credit_card").mass == 0.007
+
+
 def test_invalid_file_writes_nothing(store, tmp_path):
     before = _snapshot(store.path)
     good = tmp_path / "a_good.yaml"

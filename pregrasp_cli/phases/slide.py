@@ -425,8 +425,11 @@ def candidate_ranks(world, manips: list, mesh, mass: float, pose_initial: Pose, 
     (:func:`slide_region.tip_ratio` above :data:`TIP_RATIO`: a tall object pressed on top) is rank 2;
     a side push more than about 45 deg off the way to F rank 1; the rest rank 0. Ties keep the given
     (adapt's) order.
+
+    ``world`` is cleared first (:meth:`World.clear`, the robot kept: a reload costs 30 ms), not reset:
+    it is only queried here (closest points, IK), and a query depends on the bodies' poses alone.
     """
-    world.reset_simulation()
+    world.clear()
     T0 = pose_to_matrix(pose_initial)
     body = world.add_object(mesh, mass, T0, friction=friction, visual=False)
     links = finger_links(world)

@@ -295,6 +295,16 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
     stiff_contacts(world, ERP)
     body = world.add_object(mesh, mass, T_world_object, friction=friction, visual=False)
     rest_on_table(world, body, T_world_object)
+    # the free hand stands for a hand held by the arm, so it has no weight: the client's gravity is off and
+    # the object's weight is applied as a force at its centre of mass every step (what gravity would apply:
+    # the same force, so the same steps), rather than a force against gravity on each of the hand's 30 links
+    world.set_gravity((0.0, 0.0, 0.0))
+    weight = world.dynamics(body)["mass"] * np.asarray(world.scene.gravity, float)
+
+    def step() -> None:
+        world.apply_force(body, weight)
+        world.step()
+
     fr = world.scene.friction
     g = float(np.linalg.norm(world.scene.gravity))
     f_n = press_force(fr.hand_object, fr.object_table, mass, g)
@@ -322,8 +332,7 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
     n_ramp = max(1, int(round(PRESS_RAMP * n_settle)))
     for i in range(n_settle):  # the press builds up gently: a step to its full depth kicks the object away
         hand.command(palm[0], back + (settle_press - back) * min(1.0, (i + 1) / n_ramp))
-        hand.compensate_gravity()
-        world.step()
+        step()
     obj_poses, hand_poses, contact = [], [], []
     touching = samples = 0
     forces: list[float] = []
@@ -351,8 +360,7 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
             s = min(1.0, max(0.0, (t - times[seg - 1]) / span))
             ramp = 1.0 if side_ramp <= 0 else min(1.0, t / side_ramp)
             hand.command(_interp(palm[seg - 1], palm[seg], s, rels[seg - 1]), settle_press + ramp * (press - settle_press))
-            hand.compensate_gravity()
-            world.step()
+            step()
             if tick % CONTACT_EVERY == 0:
                 samples += 1
                 touching += sample()
@@ -373,11 +381,12 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
         times += [float(t) for t in more[1]]
     for _ in range(int(round(HOLD / DT))):
         hand.command(palm[-1], press)
-        hand.compensate_gravity()
-        world.step()
+        step()
     hand.release()
-    world.step(int(round(REST / DT)))
+    for _ in range(int(round(REST / DT))):
+        step()
     T_final = world.body_link_pose(body, -1)
+    world.set_gravity()
     return {
         "object_poses": obj_poses,
         "hand_poses": hand_poses,

@@ -117,6 +117,10 @@ class DynamicsMixin:
         """Set a body's (3,) linear and (3,) angular velocity (world frame)."""
         self._p.resetBaseVelocity(body, list(map(float, linear)), list(map(float, angular)))
 
+    def set_gravity(self, gravity=None) -> None:
+        """Set the client's (3,) gravity (m/s^2); None: the scene's (as every reset sets it)."""
+        self._p.setGravity(*map(float, self.scene.gravity if gravity is None else gravity))
+
     def apply_force(self, body: int, force, position=None, link: int = -1) -> None:
         """Apply a (3,) world force (N) for the next step at a (3,) world point (default: the COM)."""
         if position is None:

@@ -4,8 +4,9 @@ Driving the kuka by position control with IK every tick drifts; a free hand move
 force-limited base constraint, with the arm checked by IK along the path, is stable. The
 :class:`FreeHand` is that hand: the hand URDF loaded as its own body (``hands/data/<hand>.urdf``),
 its finger joints held by position control, its base fixed to the world by a constraint whose
-child frame follows the commanded palm pose each tick. Gravity on the hand is compensated by an
-upward force per link, and the constraint's target is offset by ``press`` metres into the object,
+child frame follows the commanded palm pose each tick. The hand has no weight: the push runs with
+the client's gravity off and applies the object's weight itself (``phases/slide_physics.py``,
+:meth:`World.set_gravity`), and the constraint's target is offset by ``press`` metres into the object,
 so that the constraint saturates at ``max_force``: the normal force on the object is then about
 ``max_force`` (see ``phases/slide_physics.py``). The robot body itself is made non-colliding
 (:func:`ghost_robot`) so that only the free hand touches the object.
@@ -87,12 +88,6 @@ class FreeHand:
         T_palm = world.body_link_pose(self.body, self.palm)
         self.T_palm_base = invert(T_palm) @ T_base
         self.place(T_world_palm)
-        self._masses = [(k, p.getDynamicsInfo(self.body, k)[0]) for k in self.links.values()]
-        self._masses = [(k, m) for k, m in self._masses if m > 0]
-        self.mass = float(sum(m for _, m in self._masses))
-        g = self.world.scene.gravity
-        self._links = [k for k, _ in self._masses if k >= 0]  # compensate_gravity's, fixed per hand
-        self._weights = [(k, [-m * c for c in g]) for k, m in self._masses]
         self.cid = world.create_fixed_constraint(self.body, -1, -1, -1, max_force=max_force)
         self.command(T_world_palm)
 
@@ -119,15 +114,6 @@ class FreeHand:
         T = T.copy()
         T[:3, 3] += np.asarray(press, dtype=float)
         self.world.change_constraint(self.cid, child_frame=T)
-
-    def compensate_gravity(self) -> None:
-        """Apply, for the next step, an upward force equal to each link's weight at its COM."""
-        p, body = self.world._p, self.body
-        states = p.getLinkStates(body, self._links) if self._links else ()
-        positions = {link: s[0] for link, s in zip(self._links, states)}
-        for link, force in self._weights:
-            pos = p.getBasePositionAndOrientation(body)[0] if link == -1 else positions[link]
-            p.applyExternalForce(body, link, force, pos, pybullet.WORLD_FRAME)
 
     def ignore(self, body: int) -> None:
         """No collision between any link of the hand and ``body`` (all its links; negative ids are skipped)."""
