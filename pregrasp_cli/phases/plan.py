@@ -43,6 +43,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -85,7 +86,7 @@ class PlanConfig:
     max_preshapes: int = 3
     sim_budget: float | None = SIM_BUDGET  # no new attempt after this many simulated seconds of physics
     grasp_max_level: int | None = None  # None: the grasp phase's default
-    segment_time: float = 5.0  # safety cap per RRT-Connect segment (iterations bound it first)
+    segment_time: float | None = None  # wall-clock cap (s) per RRT-Connect segment; None: iterations bound it alone
     preshape_order: str = "rank"  # "rank" (Qp, attempt 0 = the pipeline) or "random" (single-class)
     single_class: bool = False
     max_restarts: int = 1  # restarts from the best slide by Qm (A4 step 3)
@@ -327,7 +328,7 @@ def _grasp_attempt(s_plan, rec, seed, world, store, trial, config, source, run: 
     if not g_plan["result"]["success"]:
         return g_plan
     t1 = time.perf_counter()
-    section, ok, why = plan_trajectory(world, trial, s, g, seed=seed, segment_time=config.segment_time,
+    section, ok, why = plan_trajectory(world, trial, s, g, seed=seed, segment_time=_segment_time(config),
                                        restart_slides=tuple(x["slide"] for x in run.restarts))
     rec["timings"]["trajectory"] = time.perf_counter() - t1
     rec["trajectory"] = {"success": ok, "reason": why}
@@ -336,6 +337,11 @@ def _grasp_attempt(s_plan, rec, seed, world, store, trial, config, source, run: 
     if not ok:
         out["result"] = {"success": False, "reason": why}
     return out
+
+
+def _segment_time(config: PlanConfig) -> float:
+    # a clock cap would make the path depend on the machine's load; the RRT's iteration count bounds it
+    return math.inf if config.segment_time is None else float(config.segment_time)
 
 
 VOLATILE = ("seconds", "time", "timings")
@@ -462,7 +468,7 @@ def direct_trial(trial, store, config: PlanConfig | None = None, *, classifier=N
         if out["result"]["success"]:
             t1 = time.perf_counter()
             section, ok, why = plan_trajectory(world, trial, {}, out["grasp"], seed=seed,
-                                               segment_time=config.segment_time)
+                                               segment_time=_segment_time(config))
             out["timings"]["trajectory"] = time.perf_counter() - t1
             out["trajectory"] = section
             if not ok:

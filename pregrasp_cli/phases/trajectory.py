@@ -30,13 +30,15 @@ during the first step. It is the motion the grasp phase's lift test simulates, a
 the object over the table the way a free-space path could.
 
 Determinism: each segment's random stream is ``default_rng([seed, crc32(name)])``; all loops are
-bounded by counts, so the same world, inputs and seed give the same waypoints (``max_time`` is a
-safety cap; a segment stopped by it says so in ``reason``). The wall time is kept out of
+bounded by counts, so the same world, inputs and seed give the same waypoints (``max_time`` is an
+optional wall-clock cap, off in :func:`plan_trajectory` by default: it would make a path depend on
+the machine's load; a segment stopped by it says so in ``reason``). The wall time is kept out of
 ``to_dict`` unless asked for (it belongs in the plan's ``timings``).
 """
 
 from __future__ import annotations
 
+import math
 import time
 import zlib
 from dataclasses import dataclass
@@ -431,7 +433,7 @@ __all__ = ["DEFAULT_HOME_ARM", "TrajectorySegment", "home_configuration", "plan_
 
 
 def plan_trajectory(world, trial, slide_section: dict, grasp_section: dict, *, seed: int,
-                    segment_time: float = 5.0, restart_slides: tuple[dict, ...] = ()) -> tuple[dict[str, Any], bool, str]:
+                    segment_time: float = math.inf, restart_slides: tuple[dict, ...] = ()) -> tuple[dict[str, Any], bool, str]:
     """The ``trajectory`` section: home -> slide start, the slide, slide end -> grasp, grasp -> lift.
 
     Without a slide (object already in F, or the direct baseline): home -> grasp, grasp -> lift.
