@@ -109,6 +109,45 @@ def test_each_preshape_is_tried_with_a_candidate_whose_fingers_touch(state):
     assert [k for k, _ in combos] == [1, 2]
 
 
+def test_after_the_pipeline_s_attempt_its_target_then_every_untried_preshape(state, monkeypatch):
+    # the ruler at Table 2 pose 06 (at 7762774): the pipeline's slide pushed candidate 3 (the 4th preshape's
+    # first) into F and its grasp failed; the fallbacks were then all skipped, candidates 0-2 taken as tried
+    from types import SimpleNamespace
+
+    names = ["key_bow_two_finger_press", "card_two_finger_corner_drag", "card_thumb_finger_press",
+             "card_three_finger_press", "card_thumb_finger_press"]
+    touch = [{"link": "rh_fftip", "position": [0.5, 0.0, 0.75], "normal": [0.0, 0.0, 1.0], "distance": 0.001}]
+    joints = {"names": ["a"], "positions": [0.0]}
+    adapted = {"object": {"pose_initial": None, "pose_index": 6}, "timings": {"classify": 0.0, "adapt": 0.0},
+               "adapt": {"candidates": [{"preshape": n, "joints": joints, "contacts": touch} for n in names]}}
+    manip = state["store"].get("manipulation", "flat_slide_to_edge")
+
+    def slid(k, tried):
+        return {"slide": {"candidate": k, "manipulation": manip.name, "reason": "reached F", "in_final_region": True,
+                          "candidates_tried": tried}, "result": {"success": True, "reason": ""},
+                "timings": {"slide": 0.0}, "object": adapted["object"]}
+
+    def failed_grasp(s_plan, rec, *args):
+        rec["grasp"] = {"success": False, "reason": "no lift held", "grasp_type": None}
+        return {**s_plan, "result": {"success": False, "reason": "no lift held"}}
+
+    monkeypatch.setattr(P, "slide_plan", lambda *a, **k: slid(3, [[3, manip.name]]))
+    monkeypatch.setattr(P, "_slide_attempt", lambda adapted, k, m, *a: slid(k, None))
+    monkeypatch.setattr(P, "_grasp_attempt", failed_grasp)
+    monkeypatch.setattr(P, "fit_memo", lambda *a: (lambda m, p: (True, {})))
+    trial = SimpleNamespace(obj=SimpleNamespace(name="ruler", mesh=None), pose_index=6, seed=0, pose_initial=None)
+    run = P._Run(first=adapted)
+    assert P._pass(adapted, trial, state["store"], "flat", P.PlanConfig(), None, None, 0.0, lambda p: None,
+                   "ruler", run) is None
+    got = [(a["kind"], a["candidate"], a["target"]) for a in run.attempts]
+    assert got == [("initial", 3, 0), ("another_target", 3, 1), ("next_preshape", 0, 0), ("another_target", 0, 1),
+                   ("next_preshape", 1, 0), ("another_target", 1, 1), ("next_preshape", 2, 0),
+                   ("another_target", 2, 1)]
+    check_control_flow({"plan": {"attempts": run.attempts, "fallbacks": run.fallbacks,
+                                 "config": P.PlanConfig().to_dict()},
+                        "timings": {"classify": 0, "adapt": 0, "slide": 0.0}, "result": {"success": False}})
+
+
 def check_control_flow(plan):
     info = plan["plan"]
     attempts, fallbacks = info["attempts"], info["fallbacks"]

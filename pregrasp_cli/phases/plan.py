@@ -14,7 +14,10 @@ Control flow of :func:`plan_trial` (one object at one pose; phase ``plan``):
    seed for the slide's target sampling; only after a slide that reached F, since a slide that found
    no path in ``max_targets`` targets would most likely fail again), ``another_manipulation`` (the next
    slide manipulation of M_t = O.M ∩ S.M), ``next_preshape`` (the best candidate of the next-ranked
-   adapted preshape), then a reported failure. ``PlanConfig`` bounds each level and the whole trial
+   adapted preshape), then a reported failure. Attempt 0's slide pushed the candidates of its rank order
+   up to the first that reached F (``slide.candidates_tried``): those count as tried, and attempt 0's own
+   candidate and manipulation get ``another_target`` first even when it is no preshape's best candidate
+   (a press from the ruler's 4th preshape, say). ``PlanConfig`` bounds each level and the whole trial
    (``sim_budget``: no new attempt starts once the trial's simulations, pushes and lifts, have run
    that many simulated seconds; counted in physics steps, not on a clock, so that the same inputs and
    seed give the same plan on any machine under any load; each attempt records its ``physics_steps``).
@@ -252,7 +255,10 @@ def _pass(adapted, trial, store, category, config, world, physics, t_start, repo
             queue.append(("", k, m, t))
     previous = None
     attempts = run.attempts
-    for kind, k, manip, t in queue:
+    position = 0
+    while position < len(queue):
+        kind, k, manip, t = queue[position]
+        position += 1
         if attempts and attempts[-1]["success"]:
             break
         if kind != "initial":
@@ -272,7 +278,11 @@ def _pass(adapted, trial, store, category, config, world, physics, t_start, repo
         if k < 0:
             s_plan = slide_plan(adapted, world, physics, store, source=source)
             k, manip = s_plan["slide"]["candidate"], store.get("manipulation", s_plan["slide"]["manipulation"])
-            done.update((j, manip.name, 0) for j in range(k + 1))
+            # the candidates the pipeline's slide pushed (in its rank order, up to the first success) are done;
+            # its own (candidate, manipulation) gets "another target" next even when no preshape's best is it
+            done.update((j, m, 0) for j, m in s_plan["slide"].get("candidates_tried", [[k, manip.name]]))
+            if not any(q[1] == k and q[2] is not None and q[2].name == manip.name for q in queue):
+                queue[position:position] = [("", k, manip, t) for t in range(1, config.max_targets)]
             seed = trial.seed
         else:
             seed = (trial_seed(trial.seed, name, idx, "restart", r, k, manip.name, t) if r else

@@ -522,8 +522,9 @@ def slide_plan(plan: dict[str, Any], world, physics_world, store, *, source: str
     distinct = spans or distinct
     order = rank_candidates(world, [d[1] for d in distinct], trial.obj.mesh, trial.obj.mass, trial.pose_initial,
                             [d[2] for d in distinct], friction=trial.obj.spec.friction, first=MAX_CANDIDATES)
-    best = None
+    best, tried = None, []
     for k, manip, joints in [distinct[i] for i in order[:MAX_CANDIDATES]]:
+        tried.append([k, manip.name])
         section = slide(world, physics_world, manip, trial.obj.mesh, trial.obj.mass, trial.pose_initial, joints,
                         seed=trial.seed, friction=trial.obj.spec.friction)
         section["candidate"] = k
@@ -532,6 +533,7 @@ def slide_plan(plan: dict[str, Any], world, physics_world, store, *, source: str
             best = section
         if section["success"]:
             break
+    best["candidates_tried"] = tried  # [adapt candidate index, manipulation] of every slide, in order
     return finish_slide_plan(out, best, time.perf_counter() - t0)
 
 
