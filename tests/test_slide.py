@@ -228,6 +228,8 @@ def test_real_adapt_output_slides(scene, tmp_env):
     assert s["in_final_region"] and s["contact_fraction"] >= 0.95 and s["max_joint_step"] <= 0.1
     assert s["final_region_info"]["frame_id"] == "world" and len(s["final_region"]) >= 3
     assert out["object"]["pose_current"] == s["object_pose_final"]
+    tried = s["candidates_tried"]  # every candidate pushed, in order, the chosen (successful) one last
+    assert tried[-1] == [s["candidate"], s["manipulation"]] and len({k for k, _ in tried}) == len(tried)
 
 
 def test_tip_ratio_tall_versus_flat_and_lying_cylinder():
