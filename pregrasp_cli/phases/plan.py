@@ -14,10 +14,9 @@ Control flow of :func:`plan_trial` (one object at one pose; phase ``plan``):
    seed for the slide's target sampling; only after a slide that reached F, since a slide that found
    no path in ``max_targets`` targets would most likely fail again), ``another_manipulation`` (the next
    slide manipulation of M_t = O.M ∩ S.M), ``next_preshape`` (the best candidate of the next-ranked
-   adapted preshape), then a reported failure. Attempt 0's slide pushed the candidates of its rank order
-   up to the first that reached F (``slide.candidates_tried``): those count as tried, and attempt 0's own
-   candidate and manipulation get ``another_target`` first even when it is no preshape's best candidate
-   (a press from the ruler's 4th preshape, say). ``PlanConfig`` bounds each level and the whole trial
+   adapted preshape), then a reported failure. The candidates attempt 0's slide pushed count as tried
+   (``slide.candidates_tried``), and its own gets ``another_target`` first even when it is no preshape's
+   best candidate. ``PlanConfig`` bounds each level and the whole trial
    (``sim_budget``: no new attempt starts once the trial's simulations, pushes and lifts, have run
    that many simulated seconds; counted in physics steps, not on a clock, so that the same inputs and
    seed give the same plan on any machine under any load; each attempt records its ``physics_steps``).
@@ -89,7 +88,8 @@ class PlanConfig:
     max_preshapes: int = 3
     sim_budget: float | None = SIM_BUDGET  # no new attempt after this many simulated seconds of physics
     grasp_max_level: int | None = None  # None: the grasp phase's default
-    segment_time: float | None = None  # wall-clock cap (s) per RRT-Connect segment; None: iterations bound it alone
+    segment_time: float | None = None  # wall-clock cap (s) per RRT-Connect segment; None: its iterations alone (a
+    # clock cap would make a path depend on the machine's load)
     preshape_order: str = "rank"  # "rank" (Qp, attempt 0 = the pipeline) or "random" (single-class)
     single_class: bool = False
     max_restarts: int = 1  # restarts from the best slide by Qm (A4 step 3)
@@ -278,8 +278,7 @@ def _pass(adapted, trial, store, category, config, world, physics, t_start, repo
         if k < 0:
             s_plan = slide_plan(adapted, world, physics, store, source=source)
             k, manip = s_plan["slide"]["candidate"], store.get("manipulation", s_plan["slide"]["manipulation"])
-            # the candidates the pipeline's slide pushed (in its rank order, up to the first success) are done;
-            # its own (candidate, manipulation) gets "another target" next even when no preshape's best is it
+            # the candidates its slide pushed are done; its own gets "another target" next (module docstring)
             done.update((j, m, 0) for j, m in s_plan["slide"].get("candidates_tried", [[k, manip.name]]))
             if not any(q[1] == k and q[2] is not None and q[2].name == manip.name for q in queue):
                 queue[position:position] = [("", k, manip, t) for t in range(1, config.max_targets)]
@@ -338,7 +337,7 @@ def _grasp_attempt(s_plan, rec, seed, world, store, trial, config, source, run: 
     if not g_plan["result"]["success"]:
         return g_plan
     t1 = time.perf_counter()
-    section, ok, why = plan_trajectory(world, trial, s, g, seed=seed, segment_time=_segment_time(config),
+    section, ok, why = plan_trajectory(world, trial, s, g, seed=seed, segment_time=config.segment_time or math.inf,
                                        restart_slides=tuple(x["slide"] for x in run.restarts))
     rec["timings"]["trajectory"] = time.perf_counter() - t1
     rec["trajectory"] = {"success": ok, "reason": why}
@@ -347,11 +346,6 @@ def _grasp_attempt(s_plan, rec, seed, world, store, trial, config, source, run: 
     if not ok:
         out["result"] = {"success": False, "reason": why}
     return out
-
-
-def _segment_time(config: PlanConfig) -> float:
-    # a clock cap would make the path depend on the machine's load; the RRT's iteration count bounds it
-    return math.inf if config.segment_time is None else float(config.segment_time)
 
 
 VOLATILE = ("seconds", "time", "timings")
@@ -478,7 +472,7 @@ def direct_trial(trial, store, config: PlanConfig | None = None, *, classifier=N
         if out["result"]["success"]:
             t1 = time.perf_counter()
             section, ok, why = plan_trajectory(world, trial, {}, out["grasp"], seed=seed,
-                                               segment_time=_segment_time(config))
+                                               segment_time=config.segment_time or math.inf)
             out["timings"]["trajectory"] = time.perf_counter() - t1
             out["trajectory"] = section
             if not ok:
