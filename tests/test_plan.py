@@ -110,8 +110,9 @@ def test_each_preshape_is_tried_with_a_candidate_whose_fingers_touch(state):
 
 
 def test_after_the_pipeline_s_attempt_its_target_then_every_untried_preshape(state, monkeypatch):
-    # the ruler at Table 2 pose 06 (at 7762774): the pipeline's slide pushed candidate 3 (the 4th preshape's
-    # first) into F and its grasp failed; the fallbacks were then all skipped, candidates 0-2 taken as tried
+    # as the ruler at Table 2 pose 13 (at 7762774): the pipeline's slide pushed one candidate, not the first
+    # (here 3, the 4th preshape's), into F and its grasp failed; every candidate up to it was then taken as
+    # tried, so no fallback ran. Only the candidates a slide pushed are tried; its own gets another target
     from types import SimpleNamespace
 
     names = ["key_bow_two_finger_press", "card_two_finger_corner_drag", "card_thumb_finger_press",
