@@ -5,7 +5,7 @@ sidecar's) -> adapt (:func:`pregrasp_cli.phases.adapt.adapt_plan`, ``--pose-inde
 (:func:`pregrasp_cli.phases.slide.slide_plan`). A trial succeeds when the object ends in F,
 upright, with finger contact over at least 95% of the path. Prints one line per trial on stderr,
 then per-object and per-category counts and the median slide time per trial (the ``slide``
-timing of the plan, i.e. without classify and adapt) on stdout.
+timing of the plan, i.e. without classify and adapt; and the same in this process's CPU time) on stdout.
 
 Run: ``python benchmarks/bench_slide.py [--poses N] [--workers W] [--db FILE] [OBJECT ...]``.
 Without ``--db`` a private template database is built in a temporary folder, so a lock held on
@@ -51,7 +51,9 @@ def run_object(name: str, poses: list[int], db: str | None) -> list[dict]:
                 try:
                     adapted = adapt_plan(plan, name, store, world=world, pose_index=k)
                     row["adapt_time"] = time.perf_counter() - t0
+                    c0 = time.process_time()
                     slid = slide_plan(adapted, world, physics, store, source=name)
+                    row["slide_cpu"] = time.process_time() - c0
                 except PregraspError as exc:
                     row["reason"] = f"{type(exc).__name__}: {exc}"
                     out.append(row)
@@ -90,6 +92,7 @@ def main(argv=None) -> int:
         results = [run_object(name, poses, args.db) for name, poses in jobs]
     counts: dict[str, list[int]] = {}
     times: list[float] = []
+    cpus: list[float] = []
     for rows in results:
         name, cat = rows[0]["object"], rows[0]["category"]
         ok = sum(r["success"] for r in rows)
@@ -97,12 +100,16 @@ def main(argv=None) -> int:
         counts.setdefault(cat, [0, 0])
         counts[cat][0] += ok
         counts[cat][1] += len(rows)
-        times += [r["slide_time"] for r in rows if r["slide_time"] is not None and not r.get("already")]
+        slid = [r for r in rows if r["slide_time"] is not None and not r.get("already")]
+        times += [r["slide_time"] for r in slid]
+        cpus += [r["slide_cpu"] for r in slid]
     for cat, (ok, n) in sorted(counts.items()):
         print(f"category {cat}: {ok}/{n}")
     if times:
         print(f"median slide time per trial: {statistics.median(times):.3f} s over {len(times)} slides "
-              f"(mean {statistics.mean(times):.3f} s; wall {time.perf_counter() - t0:.0f} s, {args.workers} worker(s))")
+              f"(mean {statistics.mean(times):.3f} s; wall {time.perf_counter() - t0:.0f} s, {args.workers} worker(s)); "
+              f"in this process's CPU time, which another process on the machine inflates less: median "
+              f"{statistics.median(cpus):.3f} s")
     if tmp is not None:
         tmp.cleanup()
     return 0
