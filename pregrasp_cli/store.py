@@ -302,7 +302,7 @@ class TemplateStore:
         return [e.record for e in self.entries(kind="category")]
 
     def _file_stamp(self) -> tuple:
-        """(mtime_ns, size) of the database file and its write-ahead log: any commit, by this process or
+        """(mtime_ns, size, inode) of the database file and its write-ahead log: any commit, by this process or
         another, changes one of them (a WAL commit appends frames; a checkpoint rewrites the file)."""
         out = []
         for path in (self.path, Path(f"{self.path}-wal")):

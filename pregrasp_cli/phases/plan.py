@@ -45,7 +45,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -184,10 +183,10 @@ def plan_trial(trial, classifier, store, config: PlanConfig | None = None, *, fo
         adapted = adapt_plan(plan0, source, store, world=world, pose_index=trial.pose_index, config=config.adapt)
         report(advance(adapted, "plan"))
         trial = trial_from_plan(adapted, source)
+        run = _Run(first=adapted, steps=steps)
         if not _usable(adapted["adapt"]):
-            return _finish(_Run(first=adapted, steps=steps), config, t_start,
-                           reason=f"adapt: {adapted['result']['reason']}")
-        return _attempts(adapted, trial, store, category, config, world, physics, t_start, report, source, steps)
+            return _finish(run, config, t_start, reason=f"adapt: {adapted['result']['reason']}")
+        return _attempts(adapted, trial, store, category, config, world, physics, t_start, report, source, run)
     finally:
         world.close()
         physics.close()
@@ -215,8 +214,7 @@ def _restartable(s_plan: dict) -> bool:
     return bool(performed.get("upright")) and float(s["qm"]) >= float(s.get("qm_initial", np.inf)) + RESTART_QM_GAIN
 
 
-def _attempts(adapted, trial, store, category, config, world, physics, t_start, report, source, steps):
-    run = _Run(first=adapted, steps=steps)
+def _attempts(adapted, trial, store, category, config, world, physics, t_start, report, source, run: _Run):
     while True:
         again = _pass(adapted, trial, store, category, config, world, physics, t_start, report, source, run)
         if again is None:
@@ -264,10 +262,11 @@ def _pass(adapted, trial, store, category, config, world, physics, t_start, repo
         if kind != "initial":
             if (k, manip.name, t) in done or (t > 0 and (k, manip.name) not in slide_ok):
                 continue
-        if config.sim_budget is not None and run.steps() * TIME_STEP > config.sim_budget and attempts:
+        used = run.steps()
+        if config.sim_budget is not None and used * TIME_STEP > config.sim_budget and attempts:
             run.fallbacks.append({"kind": "budget", "attempt": len(attempts),
                                   "because": f"budget of {config.sim_budget:g} simulated s used up "
-                                             f"({run.steps()} physics steps)"})
+                                             f"({used} physics steps)"})
             return None
         if kind != "initial":
             kind = ("another_target" if previous is not None and previous[:2] == (k, manip.name) else
@@ -337,7 +336,7 @@ def _grasp_attempt(s_plan, rec, seed, world, store, trial, config, source, run: 
     if not g_plan["result"]["success"]:
         return g_plan
     t1 = time.perf_counter()
-    section, ok, why = plan_trajectory(world, trial, s, g, seed=seed, segment_time=config.segment_time or math.inf,
+    section, ok, why = plan_trajectory(world, trial, s, g, seed=seed, segment_time=config.segment_time,
                                        restart_slides=tuple(x["slide"] for x in run.restarts))
     rec["timings"]["trajectory"] = time.perf_counter() - t1
     rec["trajectory"] = {"success": ok, "reason": why}
@@ -472,7 +471,7 @@ def direct_trial(trial, store, config: PlanConfig | None = None, *, classifier=N
         if out["result"]["success"]:
             t1 = time.perf_counter()
             section, ok, why = plan_trajectory(world, trial, {}, out["grasp"], seed=seed,
-                                               segment_time=config.segment_time or math.inf)
+                                               segment_time=config.segment_time)
             out["timings"]["trajectory"] = time.perf_counter() - t1
             out["trajectory"] = section
             if not ok:

@@ -433,7 +433,8 @@ __all__ = ["DEFAULT_HOME_ARM", "TrajectorySegment", "home_configuration", "plan_
 
 
 def plan_trajectory(world, trial, slide_section: dict, grasp_section: dict, *, seed: int,
-                    segment_time: float = math.inf, restart_slides: tuple[dict, ...] = ()) -> tuple[dict[str, Any], bool, str]:
+                    segment_time: float | None = None, restart_slides: tuple[dict, ...] = ()
+                    ) -> tuple[dict[str, Any], bool, str]:
     """The ``trajectory`` section: home -> slide start, the slide, slide end -> grasp, grasp -> lift.
 
     Without a slide (object already in F, or the direct baseline): home -> grasp, grasp -> lift.
@@ -443,8 +444,10 @@ def plan_trajectory(world, trial, slide_section: dict, grasp_section: dict, *, s
 
     Every segment but the pushes and the lift records ``object_pose``: where the object rests while
     the arm moves, so that a reader can check the segment against the object from the file alone.
-    ``world`` is a kinematic World of the trial; it is reset here. Returns (section, success, reason).
+    ``world`` is a kinematic World of the trial; it is reset here. ``segment_time`` is a wall-clock cap
+    (s) per RRT-Connect segment; None, the default: none. Returns (section, success, reason).
     """
+    segment_time = math.inf if segment_time is None else float(segment_time)
     obj = trial.obj
     world.reset_simulation()
     slides = [s for s in (*restart_slides, slide_section) if s and s.get("waypoints")]
