@@ -259,6 +259,23 @@ def test_closest_points_sign_and_normal(world):
     assert world.closest_points(ball, world.table, 0.05) == []
 
 
+def test_link_distances_are_the_per_link_minima_of_closest_points(hand_world):
+    w = hand_world
+    box = w.add_object(trimesh.creation.box((0.1, 0.1, 0.1)), 1.0, Pose((0.5, 0.0, 1.2)), name="box")
+    palm = w.link_pose(w.hand.palm_link)[:3, 3]
+    depths = []
+    for dx in (0.2, 0.12, 0.08, 0.0):  # the box's centre beside the palm: apart, near, penetrating
+        w.set_object_pose(box, Pose(tuple(palm + (dx, 0.0, 0.0))))
+        expected: dict[str, float] = {}
+        for c in w.closest_points(w.robot, box, 0.2):
+            expected[c.link] = min(c.distance, expected.get(c.link, np.inf))
+        got = w.link_distances(w.robot, box, 0.2)
+        assert got == expected and got
+        assert w.link_distances(w.robot, box, 0.0) == {k: d for k, d in expected.items() if d <= 0.0}
+        depths.append(min(got.values()))
+    assert depths[0] > 0.0 > depths[-1]
+
+
 def reachable_targets(w: World, n: int, rng) -> list[np.ndarray]:
     lim = w.joint_limits(w.arm_joint_names)
     out = []

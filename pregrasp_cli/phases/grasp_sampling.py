@@ -455,7 +455,7 @@ class GraspSampler(FingerClosing):
             return min(self._link_distances(links, limit, table).values(), default=limit)
         w = self.world
         bodies = (self.body, w.table) if table else (self.body,)
-        return min((c.distance for b in bodies for c in w.closest_points(w.robot, b, limit)), default=limit)
+        return min((d for b in bodies for d in w.link_distances(w.robot, b, limit).values()), default=limit)
 
     def _link_distances(self, links: list[str], limit: float = 0.5, table: bool = False) -> dict[str, float]:
         """Link -> its smallest distance to the object (and the table), ``limit`` when farther."""
@@ -463,9 +463,9 @@ class GraspSampler(FingerClosing):
         out = dict.fromkeys(links, limit)
         # one query per body for the whole robot (a query per link costs a call each, ~20 per step)
         for b in (self.body, w.table) if table else (self.body,):
-            for c in w.closest_points(w.robot, b, limit):
-                if c.link in out and c.distance < out[c.link]:
-                    out[c.link] = c.distance
+            for link, d in w.link_distances(w.robot, b, limit).items():
+                if link in out and d < out[link]:
+                    out[link] = d
         return out
 
     def _may_reach(self, T_palm: np.ndarray) -> bool:

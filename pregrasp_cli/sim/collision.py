@@ -35,6 +35,20 @@ class CollisionMixin:
             out[link] = frozenset(chain)
         return out
 
+    def link_distances(self, body_a: int, body_b: int, max_distance: float) -> dict[str, float]:
+        """Link name of ``body_a`` -> its smallest signed distance (m) to ``body_b``, for the links
+        within ``max_distance``: the distances of :meth:`World.closest_points` without building a
+        Contact per row (a whole-robot query returns a dozen rows; grasp sampling makes 50 000)."""
+        best: dict[int, float] = {}
+        for row in self._p.getClosestPoints(body_a, body_b, float(max_distance)):
+            if row[8] < best.get(row[3], np.inf):
+                best[row[3]] = row[8]
+        out: dict[str, float] = {}
+        for k, d in best.items():  # links without a name share "?": keep their smallest
+            name = self.link_name(body_a, k)
+            out[name] = min(float(d), out.get(name, np.inf))
+        return out
+
     def collision_fn(self, joint_names: Sequence[str], *, attached: tuple[int, str | int] | None = None,
                      ignore_bodies: Iterable[int] = (), tol: float = constants.MAX_PENETRATION,
                      body_tol: Mapping[int, float] | None = None,
