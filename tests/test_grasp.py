@@ -542,7 +542,7 @@ def test_a_good_sample_that_fails_its_lift_does_not_skip_the_rest_of_its_batch(m
     monkeypatch.setattr(G, "lift_test", lift)
     entry = {"seconds": 0.0, "samples": 0, "stable": 0, "lifts": 0}
     out = G._plan_level(world, Sampler(), [0, 1], SimpleNamespace(obj=None), None, SimpleNamespace(name="g"), 1,
-                        entry, {}, seed=0, mu=0.5, finger_torque=0.8, time_cap=None, lifts={})
+                        entry, {}, seed=0, mu=0.5, finger_torques=(0.8,), time_cap=None, lifts={})
     assert out is None and seen == list(range(10)) and entry["lifts"] == 2
     assert lifted_on == [twin, twin]  # the lifts leave the planning World's state alone
 

@@ -15,7 +15,7 @@ def _sampler(configs):
 
         def adapt(self, grasp, level, index, spec):
             q = SimpleNamespace(force_closure=True, epsilon_l1=0.5)
-            return SimpleNamespace(stable=True, epsilon=0.5, reason="x", quality=q,
+            return SimpleNamespace(stable=True, epsilon=0.5, reason="x", quality=q, contacts=[],
                                    joints=JointState(("j",), (configs[index],)))
     return Sampler()
 
@@ -34,7 +34,7 @@ def test_a_sample_ending_at_joints_lift_tested_before_reuses_that_lift(monkeypat
     lifts, reasons = {}, {}
     entry = {"seconds": 0.0, "samples": 0, "stable": 0, "lifts": 0}
     out = G._plan_level(world, _sampler([0.1, 0.2, 0.1, 0.3, 0.2]), [0, 1], SimpleNamespace(obj=None), None,
-                        SimpleNamespace(name="g"), 0, entry, reasons, seed=0, mu=0.5, finger_torque=0.8,
+                        SimpleNamespace(name="g"), 0, entry, reasons, seed=0, mu=0.5, finger_torques=(0.8,),
                         time_cap=None, lifts=lifts)
     assert out is None
     assert simulated == [("g", 0.1), ("g", 0.2), ("g", 0.3)]  # 0.1 and 0.2 again: from the cache
@@ -43,5 +43,38 @@ def test_a_sample_ending_at_joints_lift_tested_before_reuses_that_lift(monkeypat
     assert reasons["lift failed (object moved 0.200 m in the hand)"] == 2
     # another grasp type at the same joints squeezes differently: simulated anew
     G._plan_level(world, _sampler([0.1]), [0, 1], SimpleNamespace(obj=None), None, SimpleNamespace(name="h"), 0,
-                  dict(entry), {}, seed=0, mu=0.5, finger_torque=0.8, time_cap=None, lifts=lifts)
+                  dict(entry), {}, seed=0, mu=0.5, finger_torques=(0.8,), time_cap=None, lifts=lifts)
     assert simulated[-1] == ("h", 0.1) and len(lifts) == 4
+
+
+def test_a_sample_whose_lift_fails_is_lift_tested_at_the_next_grip_strength(monkeypatch):
+    """Each lifted sample tries the grip strengths in order until one holds; that lift is the winner's."""
+    from pregrasp_cli.phases import grasp as G
+    from pregrasp_cli.phases.grasp_lift import GRIP_TORQUES
+
+    assert GRIP_TORQUES[0] == G.GRIP_TORQUES[0] and len(GRIP_TORQUES) >= 2
+    simulated = []
+
+    def lift(w, obj, pose, grasp, joints, *, finger_torque, seed):
+        simulated.append((joints.positions[0], finger_torque))
+        held = (joints.positions[0], finger_torque) == (0.2, 0.5)
+        return SimpleNamespace(passed=held, reason="held" if held else "object moved 0.030 m in the hand (> x)",
+                               finger_torque=finger_torque)
+
+    monkeypatch.setattr(G, "lift_test", lift)
+    monkeypatch.setattr(G, "evaluate_grasp", lambda *a, **k: "full quality")
+    world = SimpleNamespace(restore=lambda _id: None, snapshot=lambda: 0, scratch=lambda: None)
+    entry = {"seconds": 0.0, "samples": 0, "stable": 0, "lifts": 0}
+    sampler = _sampler([0.1, 0.2, 0.3])
+    sampler.center = sampler.vertices_world = None
+    out = G._plan_level(world, sampler, [0, 1], SimpleNamespace(obj=None), None,
+                        SimpleNamespace(name="g"), 0, entry, {}, seed=0, mu=0.5, finger_torques=(0.8, 0.5),
+                        time_cap=None, lifts={})
+    sample, result = out
+    assert simulated == [(0.1, 0.8), (0.1, 0.5), (0.2, 0.8), (0.2, 0.5)]  # 0.3 never needed
+    assert sample.joints.positions == (0.2,) and result.finger_torque == 0.5 and entry["lifts"] == 4
+    simulated.clear()
+    out = G._plan_level(world, _sampler([0.1, 0.2]), [0, 1], SimpleNamespace(obj=None), None,
+                        SimpleNamespace(name="g"), 0, dict(entry), {}, seed=0, mu=0.5, finger_torques=(0.8,),
+                        time_cap=None, lifts={})
+    assert out is None and simulated == [(0.1, 0.8), (0.2, 0.8)]  # one strength: one lift per sample

@@ -29,7 +29,7 @@ from pregrasp_cli.errors import InputError
 from pregrasp_cli.geometry import matrix_to_pose, pose_to_matrix, region_polygon_world, transform_points
 from pregrasp_cli.model import GraspType, Pose
 from pregrasp_cli.phases.context import Trial
-from pregrasp_cli.phases.grasp_lift import FINGER_TORQUE, lift_test
+from pregrasp_cli.phases.grasp_lift import GRIP_TORQUES, lift_test
 from pregrasp_cli.phases.grasp_sampling import GraspSample, GraspSampler
 from pregrasp_cli.phases.poses import arm_ready
 from pregrasp_cli.quality import DEFAULT_MU, evaluate_grasp
@@ -89,8 +89,8 @@ def _quality_dict(q) -> dict[str, Any]:
 
 
 def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], *, seed: int = 0,
-               mu: float = DEFAULT_MU, finger_torque: float = FINGER_TORQUE, max_level: int = MAX_LEVEL,
-               time_cap: float | None = None) -> dict[str, Any]:
+               mu: float = DEFAULT_MU, finger_torques: tuple[float, ...] = GRIP_TORQUES,
+               max_level: int = MAX_LEVEL, time_cap: float | None = None) -> dict[str, Any]:
     """Try ``grasps``; the first force-closure grasp that passes the lift wins.
 
     Refinement is outermost (A9: "if nothing is stable, refine the sampling resolution and
@@ -130,7 +130,7 @@ def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], 
                         continue
                     t0 = time.perf_counter()
                     winner = _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry,
-                                         reasons, seed=seed, mu=mu, finger_torque=finger_torque,
+                                         reasons, seed=seed, mu=mu, finger_torques=finger_torques,
                                          time_cap=time_cap, lifts=lifts)
                     entry["seconds"] += time.perf_counter() - t0
                     if winner is not None:
@@ -175,7 +175,7 @@ def _setup(world, trial: Trial, object_pose: Pose) -> int:
 
 
 def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, reasons, *, seed, mu,
-                finger_torque, time_cap, lifts):
+                finger_torques, time_cap, lifts):
     """One refinement level of one grasp type; returns (sample, lift) or None.
 
     The physics state with the object at rest (``state`` = [snapshot id, body]) is restored
@@ -184,8 +184,8 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
     restored snapshot depends on what ran before it (the same lift slipped 1.5 mm or 7.2 mm; a
     restore keeps contact caches and the motors' last targets), a reset of the client does not.
     So a lift depends only on the object, its pose, the grasp type, the joints, the torque and the
-    seed: ``lifts`` (a dict kept over one :func:`plan_types` call, where all but the grasp type and
-    the joints are fixed) keeps every result, and a sample whose joints were lift-tested before (the
+    seed: ``lifts`` (a dict kept over one :func:`plan_types` call, where all but the grasp type, the
+    joints and the torque are fixed) keeps every result, and a sample whose joints were lift-tested before (the
     adaptation often ends at the same configuration from different samples or levels: 5 of 61
     lifts of the stapler at pose 3) reuses it instead of simulating it again.
     """
@@ -216,25 +216,26 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
         stable = sorted((s for s in batch if s.stable), key=lambda s: -s.epsilon)
         entry["stable"] += len(stable)
         for s in stable[:MAX_LIFTS]:
-            entry["lifts"] += 1
-            key = (grasp.name, s.joints.names, s.joints.positions)
-            lift = lifts.get(key)
-            if lift is None:
-                with silence_stdout():  # on a fresh simulation, as `pregrasp verify` replays it
-                    lift = lifts[key] = lift_test(world.scratch(), obj, object_pose, grasp, s.joints,
-                                                  finger_torque=finger_torque, seed=seed)
-            if lift.passed:
-                # the full quality (with Linf) of the winner only: Linf costs 10-20 ms
-                s.quality = evaluate_grasp(s.contacts, mu=mu, center=sampler.center,
-                                           vertices=sampler.vertices_world, linf=True)
-                return s, lift
-            key = f"lift failed ({lift.reason.split(' (')[0]})"
-            reasons[key] = reasons.get(key, 0) + 1
+            for torque in finger_torques:  # the grip strengths in order, until one holds
+                entry["lifts"] += 1
+                key = (grasp.name, s.joints.names, s.joints.positions, torque)
+                lift = lifts.get(key)
+                if lift is None:
+                    with silence_stdout():  # on a fresh simulation, as `pregrasp verify` replays it
+                        lift = lifts[key] = lift_test(world.scratch(), obj, object_pose, grasp, s.joints,
+                                                      finger_torque=torque, seed=seed)
+                if lift.passed:
+                    # the full quality (with Linf) of the winner only: Linf costs 10-20 ms
+                    s.quality = evaluate_grasp(s.contacts, mu=mu, center=sampler.center,
+                                               vertices=sampler.vertices_world, linf=True)
+                    return s, lift
+                key = f"lift failed ({lift.reason.split(' (')[0]})"
+                reasons[key] = reasons.get(key, 0) + 1
     return None
 
 
 def grasp_phase(world, store, trial: Trial, object_pose: Pose, *, category: str, preshape: str | None = None,
-                seed: int = 0, mu: float = DEFAULT_MU, finger_torque: float = FINGER_TORQUE,
+                seed: int = 0, mu: float = DEFAULT_MU, finger_torques: tuple[float, ...] = GRIP_TORQUES,
                 max_level: int = MAX_LEVEL, reached: str | None = None) -> dict[str, Any]:
     """The context grasp planner: ``G_F`` of ``preshape`` at ``object_pose``, ranked by the templates' order.
 
@@ -247,14 +248,14 @@ def grasp_phase(world, store, trial: Trial, object_pose: Pose, *, category: str,
         return {"success": False, "reason": f"G_F is empty ({how})", "grasp_types": [], "tried": [],
                 "grasp_types_source": how, "mode": "context", "force_closure": False, "grasp_type": None}
     section = plan_types(world, trial, object_pose, store.grasp_types(names), seed=seed, mu=mu,
-                         finger_torque=finger_torque, max_level=max_level)
+                         finger_torques=finger_torques, max_level=max_level)
     section.update(mode="context", grasp_types=names, grasp_types_source=how, category=category,
                    preshape=preshape)
     return section
 
 
 def direct_grasp(world, store, trial: Trial, object_pose: Pose, *, seed: int = 0, mu: float = DEFAULT_MU,
-                 time_cap: float = DIRECT_TIME_CAP, finger_torque: float = FINGER_TORQUE,
+                 time_cap: float = DIRECT_TIME_CAP, finger_torques: tuple[float, ...] = GRIP_TORQUES,
                  max_level: int = MAX_LEVEL) -> dict[str, Any]:
     """The context-free baseline (A9, Part C item 14): every grasp type in seeded random order."""
     if not time_cap > 0:
@@ -262,7 +263,7 @@ def direct_grasp(world, store, trial: Trial, object_pose: Pose, *, seed: int = 0
     grasps = [g for g in store.grasp_types() if g.hand == world.hand.name or g.bimanual]
     order = np.random.default_rng(int(seed)).permutation(len(grasps))
     grasps = [grasps[i] for i in order]
-    section = plan_types(world, trial, object_pose, grasps, seed=seed, mu=mu, finger_torque=finger_torque,
+    section = plan_types(world, trial, object_pose, grasps, seed=seed, mu=mu, finger_torques=finger_torques,
                          max_level=max_level, time_cap=time_cap)
     section.update(mode="direct", grasp_types=[g.name for g in grasps], time_cap=time_cap,
                    grasp_types_source="all grasp types, seeded random order (context-free baseline)")

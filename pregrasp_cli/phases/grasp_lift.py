@@ -37,6 +37,14 @@ MAX_DISPLACEMENT = 0.01  # m, of the object's centre of mass in the palm frame
 #: its centre of mass moves 7 mm is not held). 10 deg is the slide's up-axis tolerance.
 MAX_ROTATION = float(np.radians(10.0))
 FINGER_TORQUE = 0.8  # N m per hand joint (0.3-1.0 held in the measured prototype)
+#: The grip strengths (``finger_torque`` values, N m) a sample is lift-tested with, in order, until
+#: one holds: a grip that squeezes too hard can push the object out of the hand as surely as one
+#: too weak lets it slip, and which one holds depends on the object and the grasp. Measured on the
+#: 406 lifted samples of ``bench_grasp.py`` (24 trials, at 06cb594): the trials with a sample that
+#: held at 0.8 alone: 19; at 0.5 alone: 17 (water jug 3 of 3 and ruler 2 against 1 and 1, food box
+#: 0 against 3); at 1.0 or 1.5: 12; with 0.8, then 0.5: 22. The torque that held is recorded in
+#: the plan's ``lift_test.finger_torque`` (``pregrasp verify`` replays with it).
+GRIP_TORQUES = (FINGER_TORQUE, 0.5)
 SQUEEZE = 1.5  # rad beyond the contact configuration, towards joints_closed (the motors stall on the object)
 #: Shadow Hand E joint efforts (N m, sr_description) by joint-name suffix; fingers are 2 N m.
 #: A hand joint's torque bound is ``finger_torque * effort / 2``: the thumb base is stronger than
