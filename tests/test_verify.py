@@ -238,6 +238,24 @@ def test_real_grasp_and_trajectory_checks(grasp_plan, env):
     assert st["slide.replay"] == "skipped"
 
 
+def test_the_lift_replays_at_the_grip_strength_the_plan_records(grasp_plan, env, monkeypatch):
+    from pregrasp_cli.phases import grasp_lift as GL
+    from pregrasp_cli.store import TemplateStore
+
+    seen = []
+
+    def lift(world, obj, pose, grasp, joints, *, finger_torque, seed):
+        seen.append(finger_torque)
+        return GL.LiftResult(True, 0.001, 0.0, 0.1, 0.1, finger_torque, "held")
+
+    monkeypatch.setattr(GL, "lift_test", lift)
+    plan = copy.deepcopy(grasp_plan)
+    plan["grasp"]["lift_test"]["finger_torque"] = GL.GRIP_TORQUES[-1]  # a grasp that held at the softer grip
+    with TemplateStore.open(env["folder"] / "db.sqlite") as store:
+        assert check(verify_plan(plan, "grasp.json", store=store), "grasp.lift")["status"] == "pass"
+    assert seen == [GL.GRIP_TORQUES[-1]] != [GL.FINGER_TORQUE]
+
+
 def test_joint_outside_limit_is_caught(grasp_plan):
     bad = copy.deepcopy(grasp_plan)
     wp = bad["trajectory"]["segments"][0]["waypoints"][1]
