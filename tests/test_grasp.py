@@ -537,7 +537,7 @@ def test_a_good_sample_that_fails_its_lift_does_not_skip_the_rest_of_its_batch(m
 
     def lift(w, *a, **k):
         lifted_on.append(w)
-        return SimpleNamespace(passed=False, reason="slipped")
+        return SimpleNamespace(passed=False, reason="slipped", object_displacement=0.015)
 
     monkeypatch.setattr(G, "lift_test", lift)
     entry = {"seconds": 0.0, "samples": 0, "stable": 0, "lifts": 0}

@@ -27,7 +27,8 @@ def test_a_sample_ending_at_joints_lift_tested_before_reuses_that_lift(monkeypat
 
     def lift(w, obj, pose, grasp, joints, **k):
         simulated.append((grasp.name, joints.positions[0]))
-        return SimpleNamespace(passed=False, reason=f"object moved {joints.positions[0]:.3f} m in the hand (> x)")
+        return SimpleNamespace(passed=False, reason=f"object moved {joints.positions[0]:.3f} m in the hand (> x)",
+                               object_displacement=joints.positions[0])
 
     monkeypatch.setattr(G, "lift_test", lift)
     world = SimpleNamespace(restore=lambda _id: None, snapshot=lambda: 0, scratch=lambda: None)
@@ -58,8 +59,8 @@ def test_a_sample_whose_lift_fails_is_lift_tested_at_the_next_grip_strength(monk
     def lift(w, obj, pose, grasp, joints, *, finger_torque, seed):
         simulated.append((joints.positions[0], finger_torque))
         held = (joints.positions[0], finger_torque) == (0.2, 0.5)
-        return SimpleNamespace(passed=held, reason="held" if held else "object moved 0.030 m in the hand (> x)",
-                               finger_torque=finger_torque)
+        return SimpleNamespace(passed=held, reason="held" if held else "object moved 0.015 m in the hand (> x)",
+                               finger_torque=finger_torque, object_displacement=0.001 if held else 0.015)
 
     monkeypatch.setattr(G, "lift_test", lift)
     monkeypatch.setattr(G, "evaluate_grasp", lambda *a, **k: "full quality")
@@ -78,3 +79,16 @@ def test_a_sample_whose_lift_fails_is_lift_tested_at_the_next_grip_strength(monk
                         SimpleNamespace(name="g"), 0, dict(entry), {}, seed=0, mu=0.5, finger_torques=(0.8,),
                         time_cap=None, lifts={})
     assert out is None and simulated == [(0.1, 0.8), (0.2, 0.8)]  # one strength: one lift per sample
+
+
+def test_a_softer_grip_is_tried_only_after_a_lift_that_carried_the_object_for_a_while():
+    from pregrasp_cli.phases.grasp_lift import LEFT_BEHIND, LiftResult, softer_grip_may_hold
+
+    def result(passed, disp, rot=0.0):
+        return LiftResult(passed, disp, rot, 0.0, 0.1, 0.8, "held" if passed else "slipped")
+
+    assert softer_grip_may_hold(result(False, 0.012))  # slipped in the hand
+    assert softer_grip_may_hold(result(False, 0.006, 0.4))  # turned in the hand
+    assert not softer_grip_may_hold(result(False, LEFT_BEHIND))  # stayed on the table as the hand rose
+    assert not softer_grip_may_hold(result(False, float("nan")))  # the lifted pose was unreachable
+    assert not softer_grip_may_hold(result(True, 0.004))

@@ -29,7 +29,7 @@ from pregrasp_cli.errors import InputError
 from pregrasp_cli.geometry import matrix_to_pose, pose_to_matrix, region_polygon_world, transform_points
 from pregrasp_cli.model import GraspType, Pose
 from pregrasp_cli.phases.context import Trial
-from pregrasp_cli.phases.grasp_lift import GRIP_TORQUES, lift_test
+from pregrasp_cli.phases.grasp_lift import GRIP_TORQUES, lift_test, softer_grip_may_hold
 from pregrasp_cli.phases.grasp_sampling import GraspSample, GraspSampler
 from pregrasp_cli.phases.poses import arm_ready
 from pregrasp_cli.quality import DEFAULT_MU, evaluate_grasp
@@ -231,6 +231,8 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
                     return s, lift
                 key = f"lift failed ({lift.reason.split(' (')[0]})"
                 reasons[key] = reasons.get(key, 0) + 1
+                if not softer_grip_may_hold(lift):
+                    break
     return None
 
 

@@ -111,6 +111,20 @@ class LiftResult:
                 "reason": self.reason}
 
 
+#: A failed lift that left the object this far behind (m, in the palm frame) never carried it: the
+#: hand rose without it. A softer grip (:data:`GRIP_TORQUES`) is not tried then. Of the 387 lifts
+#: that failed at 0.8 N m in ``bench_grasp.py`` (at 06cb594), 193 left the object 3 cm or more behind,
+#: and none of those held at 0.5 N m; the 21 that did had slipped 0.025 m or less, or turned.
+LEFT_BEHIND = 1.5 * ABORT_DISPLACEMENT
+
+
+def softer_grip_may_hold(result: LiftResult) -> bool:
+    """Whether a failed lift is worth repeating with a softer grip: its object slipped or turned in the
+    hand (its centre of mass less than :data:`LEFT_BEHIND` from where the hand held it); not when it
+    stayed behind, nor when the lifted pose was unreachable (no displacement: NaN)."""
+    return not result.passed and bool(result.object_displacement < LEFT_BEHIND)
+
+
 def squeeze_targets(grasp: GraspType, joints: JointState, hand_joints, fingers=(),
                     upside_down: bool = False) -> dict[str, float]:
     """Hand joint targets ``SQUEEZE`` rad beyond the grasp joints, along open -> closed; the joints
