@@ -106,7 +106,7 @@ _sim_budget_option = click.option(
 
 
 def _config_options(f):
-    f = click.option("--max-restarts", type=int, default=2, show_default=True,
+    f = click.option("--max-restarts", type=int, default=3, show_default=True,
                      help="Restarts from where the best slide by Qm left the object, when a slide misses F.")(f)
     f = click.option("--max-preshapes", type=int, default=3, show_default=True,
                      help="Adapted preshapes tried, best first (fallback 3).")(f)

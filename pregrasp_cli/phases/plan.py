@@ -91,7 +91,7 @@ class PlanConfig:
     # clock cap would make a path depend on the machine's load)
     preshape_order: str = "rank"  # "rank" (Qp, attempt 0 = the pipeline) or "random" (single-class)
     single_class: bool = False
-    max_restarts: int = 2  # restarts from the best slide by Qm (A4 step 3)
+    max_restarts: int = 3  # restarts from the best slide by Qm (A4 step 3), each RESTART_QM_GAIN nearer F
     direct_time_cap: float = DIRECT_TIME_CAP  # per grasp type, the direct baseline
 
     def __post_init__(self) -> None:
