@@ -8,7 +8,10 @@ baseline of A9: all grasp types of the database in seeded random order, each wit
 For each grasp type, :class:`~pregrasp_cli.phases.grasp_sampling.GraspSampler` adapts hand
 samples level by level (refining the resolution when no sample is stable); the stable samples of
 each batch are ranked by the Ferrari-Canny epsilon (L1) and lift-tested in physics
-(:func:`~pregrasp_cli.phases.grasp_lift.lift_test`), best first. The first that passes wins.
+(:func:`~pregrasp_cli.phases.grasp_lift.lift_test`), best first, each at the grip strengths of
+:data:`~pregrasp_cli.phases.grasp_lift.GRIP_TORQUES` in order (a softer grip only after a lift whose
+object slipped or turned in the hand, :func:`~pregrasp_cli.phases.grasp_lift.softer_grip_may_hold`).
+The first that passes wins.
 ``result.success`` needs force closure AND a passed lift. Two-handed grasp types are reported as
 infeasible: the robot has one arm.
 
@@ -185,9 +188,9 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
     restore keeps contact caches and the motors' last targets), a reset of the client does not.
     So a lift depends only on the object, its pose, the grasp type, the joints, the torque and the
     seed: ``lifts`` (a dict kept over one :func:`plan_types` call, where all but the grasp type, the
-    joints and the torque are fixed) keeps every result, and a sample whose joints were lift-tested before (the
-    adaptation often ends at the same configuration from different samples or levels: 5 of 61
-    lifts of the stapler at pose 3) reuses it instead of simulating it again.
+    joints and the torque are fixed) keeps every result, and a sample whose joints were lift-tested
+    before at that torque (the adaptation often ends at the same configuration from different samples
+    or levels: 5 of 61 lifts of the stapler at pose 3) reuses it instead of simulating it again.
     """
     obj = trial.obj
     entry["refinements"] = level
