@@ -257,10 +257,11 @@ class _Run:
             c.reason = f"collides at the start pose: {a} with {b} ({d * 1000:.1f} mm)"
             return
         c.collision_free = True
-        d_hand = af.min_distance(w, self.body, 0.3)
+        near = w.link_distances(w.robot, self.body, 0.3)  # one query for the hand and every tip
+        d_hand = min(near.values(), default=0.3)
         flags = []
         for f in self.hand.fingers:
-            d_tip = min((x.distance for x in w.closest_points(w.robot, self.body, 0.3, link_a=f.tip_link)), default=0.3)
+            d_tip = near.get(w.link_name(w.robot, w.link_id(f.tip_link)), 0.3)
             flags.append(d_tip - max(d_hand, 0.0) <= REACH_ESTIMATE)
         c.prescore = self.rate(c.preshape, flags, res.joints.positions, True)["total"]
 

@@ -65,8 +65,7 @@ def hand_reference(world, preshape_joints: JointState) -> tuple[np.ndarray, list
 
 def min_distance(world, body: int, radius: float) -> float:
     """Smallest signed distance between any robot link and ``body`` (``radius`` if none closer)."""
-    rows = world.closest_points(world.robot, body, radius)
-    return min((c.distance for c in rows), default=radius)
+    return min(world.link_distances(world.robot, body, radius).values(), default=radius)
 
 
 def place_hand(world, T_world_palm: np.ndarray, seed: JointState, rng_seed: int):
