@@ -43,6 +43,13 @@ MAX_OBJECT_EXTENT = 5.0
 #: than on a clock, so that a plan is the same on any machine under any load. A trial here runs about
 #: 3 simulated seconds per wall-clock second (one core), so 180 s take about a minute.
 SIM_BUDGET = 180.0
+#: Fallback limits of `plan` (method.md A4; PlanConfig and the CLI options both read these): slides per
+#: preshape and manipulation (the first + "another target in F"), manipulations of M_t per preshape,
+#: adapted preshapes tried, and restarts from the best slide by Qm.
+MAX_TARGETS = 2
+MAX_MANIPULATIONS = 2
+MAX_PRESHAPES = 3
+MAX_RESTARTS = 3
 
 
 def user_data_dir() -> Path:

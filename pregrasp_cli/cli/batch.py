@@ -9,7 +9,7 @@ import click
 
 from pregrasp_cli.cli.base import cli, emit_json
 from pregrasp_cli.console import get_console
-from pregrasp_cli.constants import SIM_BUDGET
+from pregrasp_cli.constants import MAX_MANIPULATIONS, MAX_PRESHAPES, MAX_RESTARTS, MAX_TARGETS, SIM_BUDGET
 
 #: Default seconds after which a `plan` trial is stopped and recorded as failed: a guard against a
 #: trial that hangs, well above what the work budget (constants.SIM_BUDGET, about a minute here) lets
@@ -106,13 +106,13 @@ _sim_budget_option = click.option(
 
 
 def _config_options(f):
-    f = click.option("--max-restarts", type=int, default=3, show_default=True,
+    f = click.option("--max-restarts", type=int, default=MAX_RESTARTS, show_default=True,
                      help="Restarts from where the best slide by Qm left the object, when a slide misses F.")(f)
-    f = click.option("--max-preshapes", type=int, default=3, show_default=True,
+    f = click.option("--max-preshapes", type=int, default=MAX_PRESHAPES, show_default=True,
                      help="Adapted preshapes tried, best first (fallback 3).")(f)
-    f = click.option("--max-manipulations", type=int, default=2, show_default=True,
+    f = click.option("--max-manipulations", type=int, default=MAX_MANIPULATIONS, show_default=True,
                      help="Manipulations of M_t tried per preshape (fallback 2).")(f)
-    f = click.option("--max-targets", type=int, default=2, show_default=True,
+    f = click.option("--max-targets", type=int, default=MAX_TARGETS, show_default=True,
                      help="Slides per preshape and manipulation: the first and 'another target in F' (fallback 1).")(f)
     return f
 

@@ -52,7 +52,7 @@ from typing import Any
 
 import numpy as np
 
-from pregrasp_cli import assets
+from pregrasp_cli import assets, constants
 from pregrasp_cli.constants import SIM_BUDGET
 from pregrasp_cli.errors import InputError
 from pregrasp_cli.model import JointState, Pose, Scene
@@ -82,16 +82,16 @@ class PlanConfig:
     """Bounds of the control flow (module docstring). Times in seconds; None = no bound."""
 
     adapt: AdaptConfig = field(default_factory=AdaptConfig)
-    max_targets: int = 2  # slides per (preshape, manipulation): the first + "another target in F"
-    max_manipulations: int = 2
-    max_preshapes: int = 3
+    max_targets: int = constants.MAX_TARGETS  # slides per (preshape, manipulation): the first + "another target in F"
+    max_manipulations: int = constants.MAX_MANIPULATIONS
+    max_preshapes: int = constants.MAX_PRESHAPES
     sim_budget: float | None = SIM_BUDGET  # no new attempt after this many simulated seconds of physics
     grasp_max_level: int | None = None  # None: the grasp phase's default
     segment_time: float | None = None  # wall-clock cap (s) per RRT-Connect segment; None: its iterations alone (a
     # clock cap would make a path depend on the machine's load)
     preshape_order: str = "rank"  # "rank" (Qp, attempt 0 = the pipeline) or "random" (single-class)
     single_class: bool = False
-    max_restarts: int = 3  # restarts from the best slide by Qm (A4 step 3), each RESTART_QM_GAIN nearer F
+    max_restarts: int = constants.MAX_RESTARTS  # from the best slide by Qm (A4 step 3), each RESTART_QM_GAIN nearer F
     direct_time_cap: float = DIRECT_TIME_CAP  # per grasp type, the direct baseline
 
     def __post_init__(self) -> None:
