@@ -497,3 +497,32 @@ def test_real_hands_load_and_solve(hand_name, capfd, tmp_path, monkeypatch):
         r = w.arm_ik(spec.palm_link, T_palm, rng=1)
         assert r.success and r.position_error < constants.IK_POSITION_TOLERANCE
     assert capfd.readouterr().out == ""
+
+
+def test_rigid_free_hand_has_the_jointed_hands_links_where_its_joints_put_them(tmp_path, monkeypatch):
+    """FreeHand(rigid=True): every link where the jointed hand at the same joints has it, no movable joint."""
+    hands = pytest.importorskip("pregrasp_cli.hands")
+    assets = pytest.importorskip("pregrasp_cli.assets")
+    from pregrasp_cli.sim.free_hand import FreeHand
+
+    monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "data"))
+    spec = hands.load_hand("five-finger")
+    with World(assets.load_scene(constants.DEFAULT_SCENE), spec) as w:
+        rng = np.random.default_rng(3)
+        joints = {}
+        for finger in spec.fingers:
+            lim = w.joint_limits(finger.joints)
+            joints.update(zip(finger.joints, rng.uniform(lim[:, 0], lim[:, 1])))
+        w.reset_simulation(robot=False)
+        T = make_transform([0.3, 0.1, 1.2], [0.2, -0.4, 0.1, 0.89])
+        jointed = FreeHand(w, T, joints, max_force=5.0)
+        rigid = FreeHand(w, T, joints, max_force=5.0, rigid=True)
+        assert set(rigid.links) == set(jointed.links) and not rigid.joints and len(jointed.joints) >= 22
+        p = w._p
+        assert all(p.getJointInfo(rigid.body, j)[2] == 4 for j in range(p.getNumJoints(rigid.body)))  # JOINT_FIXED
+        for name in jointed.links:
+            a = w.body_link_pose(jointed.body, jointed.links[name])
+            b = w.body_link_pose(rigid.body, rigid.links[name])
+            assert np.allclose(a[:3, 3], b[:3, 3], atol=1e-9), name
+            assert rotation_angle(a[:3, :3], b[:3, :3]) < 1e-7, name
+        assert np.allclose(rigid.palm_pose(), T, atol=1e-9)

@@ -151,6 +151,26 @@ def plate_trial(folder, x: float = 0.6, y: float = -0.35):
                       pose=pose), pose
 
 
+def test_the_pushes_replay_with_the_hand_the_plan_records(slide_plan, monkeypatch):
+    """``slide.pushing_hand``: rigid (joints frozen at the preshape) or jointed, the latter for plans
+    from before it was recorded; verify's replay pushes with that hand."""
+    from pregrasp_cli.phases import slide_physics as sp
+
+    assert slide_plan["slide"]["pushing_hand"] == "rigid" and sp.RIGID_HAND
+    seen, real = [], sp.push
+
+    def push(*args, rigid, **kw):
+        seen.append(rigid)
+        return real(*args, rigid=rigid, **kw)
+
+    monkeypatch.setattr(sp, "push", push)
+    assert check(verify_plan(copy.deepcopy(slide_plan), "slide.json"), "slide.replay")["status"] == "pass"
+    old = copy.deepcopy(slide_plan)
+    del old["slide"]["pushing_hand"]
+    verify_plan(old, "slide.json")
+    assert seen == [True, False]
+
+
 def test_a_slide_after_other_pushes_replays_exactly(tmp_path):
     """The replay is the slide's push bit for bit, also when the slide's physics World pushed before
     (slide_plan runs every target and candidate on one World). The slide commands the palm poses as

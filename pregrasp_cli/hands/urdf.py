@@ -347,3 +347,51 @@ def combine_urdf(
 def mount_transform(pose: Pose) -> np.ndarray:
     """(4, 4) ``T_flange_mount`` of a mount pose."""
     return make_transform(pose.position, pose.quat_xyzw)
+
+
+# ---------------------------------------------------------------------------------------------
+# a hand frozen at one configuration
+# ---------------------------------------------------------------------------------------------
+
+
+def fixed_joints_urdf(path: str | Path, joints) -> str:
+    """The URDF text of ``path`` with every movable joint made ``fixed`` at ``joints`` (name -> rad or m).
+
+    A joint missing from ``joints`` is frozen at 0. Each frozen joint's origin takes in its motion
+    (``origin * rotation(axis, q)``, or ``origin * translation(q axis)`` for a prismatic joint), so
+    every link lies where the jointed URDF at ``joints`` puts it; mesh file names become absolute,
+    so the text can be written anywhere. pybullet then simulates the hand as one rigid multibody
+    with no degrees of freedom in its fingers.
+    """
+    path = Path(path)
+    tree = ET.parse(path)
+    root = tree.getroot()
+    for joint in root.iter("joint"):
+        jtype = joint.get("type")
+        if jtype not in MOVABLE_TYPES:
+            continue
+        q = float(joints.get(joint.get("name"), 0.0))
+        axis_elem = joint.find("axis")
+        axis = np.array(_floats(None if axis_elem is None else axis_elem.get("xyz"), 3, (1, 0, 0),
+                                f"joint {joint.get('name')}.axis", path))
+        axis = axis / max(float(np.linalg.norm(axis)), 1e-12)
+        origin = joint.find("origin")
+        if origin is None:
+            origin = ET.SubElement(joint, "origin")
+        xyz = _floats(origin.get("xyz"), 3, (0, 0, 0), "origin.xyz", path)
+        rpy = _floats(origin.get("rpy"), 3, (0, 0, 0), "origin.rpy", path)
+        T = rpy_transform(xyz, rpy)
+        motion = np.eye(4)
+        if jtype == "prismatic":
+            motion[:3, 3] = q * axis
+        else:
+            motion[:3, :3] = Rotation.from_rotvec(q * axis).as_matrix()
+        T = T @ motion
+        origin.set("xyz", fmt_vec(T[:3, 3]))
+        origin.set("rpy", fmt_vec(Rotation.from_matrix(T[:3, :3]).as_euler("xyz")))
+        joint.set("type", "fixed")
+        for tag in ("axis", "limit", "dynamics", "mimic", "safety_controller", "calibration"):
+            for elem in joint.findall(tag):
+                joint.remove(elem)
+    _rebase_meshes(root, path.parent, None)
+    return ET.tostring(root, encoding="unicode")

@@ -211,6 +211,7 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
     section["press_direction"] = [float(v) for v in press_dir]
     section["press_gap"] = gap
     section["press_backoff"] = backoff
+    section["pushing_hand"] = "rigid" if sp.RIGID_HAND else "jointed"  # how verify replays the pushes
     # nearest targets first (short pushes slip least); a side push moves the object along press_dir, so
     # targets within about 45 deg of it come before all others
     side = press_dir[2] > -0.5

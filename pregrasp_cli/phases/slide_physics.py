@@ -8,9 +8,9 @@ finger still touches it, and the path is rejected if any joint moves more than
 ``max_joint_step`` (0.1 rad) between steps or finger contact is lost.
 
 :func:`push` (dynamics, Part C item 7 validation mode): on a fresh physics state, the object
-rests at its pose and a free copy of the hand (:class:`~pregrasp_cli.sim.free_hand.FreeHand`) is
-moved along the palm poses of the verified path by a force-limited constraint at 240 Hz with 50
-solver iterations; the object moves only through contact forces (nothing attaches it, nothing
+rests at its pose and a free, rigid copy of the hand (:class:`~pregrasp_cli.sim.free_hand.FreeHand`,
+joints frozen at the adapted preshape: :data:`RIGID_HAND`) is moved along the palm poses of the
+verified path by a force-limited constraint at 240 Hz with 50 solver iterations; the object moves only through contact forces (nothing attaches it, nothing
 teleports it). The hand presses with a controlled normal force: the constraint's target lies
 :data:`PRESS_DEPTH` into the object along the mean contact normal and its force limit is
 ``F_n = max(MIN_PRESS, PRESS_MARGIN * mu_t m g / (mu_h - mu_t))`` (from the drag condition
@@ -54,6 +54,12 @@ MIN_PRESS_DEPTH = 0.0005  # m
 PRESS_DEPTH_SIDE = 0.004  # m: the same for a side push (the object moves along it)
 MIN_PRESS = 1.0  # N
 HAND_MASS_SCALE = 1.0  # the free hand's inertia scale (see FreeHand); 0.1 tracked closer but dragged worse (measured)
+#: The pushing hand is rigid: its joints are frozen at the adapted configuration (``FreeHand(rigid=True)``).
+#: The hand keeps its preshape while it pushes, as a position-held hand would (its 20 N m joint motors
+#: against push forces of at most 60 N). Measured with ``bench_slide.py --workers 1``: 140 of 144 both
+#: ways (rigid: stapler 16 and water jug 16 of 18; jointed: 18 and 14), median slide 0.35 s rigid
+#: against 0.61 s jointed (a push step costs about 0.44 ms with the 24 joints, much less without).
+RIGID_HAND = True
 MAX_PRESS = 60.0  # N
 PRESS_MARGIN = 3.0
 ERP = 0.8  # contact and constraint error reduction: at pybullet's default 0.2 a thin object dragged under a
@@ -268,7 +274,8 @@ def press_direction(normals, min_up: float = 0.5) -> np.ndarray:
 
 def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[np.ndarray],
          times: list[float], hand_joints: dict[str, float], press_dir, *, friction: float | None = None,
-         extend=None, max_extensions: int = 2, gap: float = 0.0, backoff: float = 0.0) -> dict:
+         extend=None, max_extensions: int = 2, gap: float = 0.0, backoff: float = 0.0,
+         rigid: bool = RIGID_HAND) -> dict:
     """Simulate the hand pushing the object along ``palm_poses`` (commanded at ``times``).
 
     ``world`` is reset first, without its robot (a fresh physics state: the push depends on its
@@ -277,7 +284,8 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
     pose, added to the press depth so that they close it; ``backoff`` (m) is how deep the fingers
     penetrate the object there: the hand starts that far back along ``press_dir`` (a hand placed
     inside the object kicks it away as the contact resolves). The press then builds up over
-    :data:`PRESS_RAMP` of :data:`SETTLE`. ``extend``, if given, is called at the end of the motion with
+    :data:`PRESS_RAMP` of :data:`SETTLE`. ``rigid``: the hand's joints frozen at ``hand_joints``
+    (:data:`RIGID_HAND`; a plan records it as ``slide.pushing_hand``). ``extend``, if given, is called at the end of the motion with
     the simulated object pose (4, 4) and the current time, while the hand still presses; it
     returns ``(palm_poses, times)`` (absolute times, multiples of the time step) of a verified
     correction to follow, or None (at most ``max_extensions`` times). Returns ``object_poses``
@@ -313,7 +321,7 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
     back = -max(0.0, float(backoff)) * unit
     start = palm[0].copy()
     start[:3, 3] += back
-    hand = FreeHand(world, start, hand_joints, max_force=f_n, mass_scale=HAND_MASS_SCALE)
+    hand = FreeHand(world, start, hand_joints, max_force=f_n, mass_scale=HAND_MASS_SCALE, rigid=rigid)
     for other in (world.table, world.floor, world.pedestal):
         hand.ignore(other)
     finger_links = {n for n in hand.links if n != world.hand.palm_link and not n.startswith(("rh_forearm", "rh_wrist"))}

@@ -14,6 +14,7 @@ so that the constraint saturates at ``max_force``: the normal force on the objec
 
 from __future__ import annotations
 
+import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -22,6 +23,7 @@ import pybullet
 
 from pregrasp_cli.errors import HandError
 from pregrasp_cli.geometry import invert
+from pregrasp_cli.hands.urdf import fixed_joints_urdf
 from pregrasp_cli.sim.dynamics import as_matrix, pq
 from pregrasp_cli.sim.shapes import silence_stdout
 
@@ -49,22 +51,42 @@ def stiff_contacts(world, erp: float) -> None:
     world._p.setPhysicsEngineParameter(contactERP=float(erp), erp=float(erp))
 
 
+def load_rigid(p, path: Path, joints: Mapping[str, float]) -> int:
+    """Load the URDF ``path`` into client ``p`` with every movable joint fixed at ``joints``.
+
+    pybullet loads URDFs from files only: the frozen text (:func:`fixed_joints_urdf`) goes to a
+    private temporary folder, which is gone again once the body is loaded.
+    """
+    text = fixed_joints_urdf(path, joints)
+    with tempfile.TemporaryDirectory(prefix="pregrasp-hand-") as tmp:
+        frozen = Path(tmp) / path.name
+        frozen.write_text(text, encoding="utf-8")
+        with silence_stdout():
+            return p.loadURDF(str(frozen), [0, 0, 0], [0, 0, 0, 1], useFixedBase=False,
+                              flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+
+
 class FreeHand:
     """The hand as a free body in ``world``, palm at ``T_world_palm`` (4, 4), joints ``joints``.
 
     ``mass_scale`` scales every link's mass and inertia: the free hand stands for a hand held by a
     position-controlled arm, and a lighter body lets the force-limited constraint follow the path
     closely (a 1 kg hand under a 1 N limit lags by centimetres when it starts moving).
+    ``rigid`` freezes every hand joint at ``joints`` (:func:`load_rigid`): the hand is then one rigid
+    body of the same links, instead of one whose joints are held by motors of :data:`FINGER_FORCE`.
     """
 
     def __init__(self, world, T_world_palm, joints: Mapping[str, float], *, max_force: float,
-                 urdf: str | Path | None = None, mass_scale: float = 1.0):
+                 urdf: str | Path | None = None, mass_scale: float = 1.0, rigid: bool = False):
         self.world = world
         p = world._p
         path = Path(urdf) if urdf is not None else hand_urdf_path(world)
-        with silence_stdout():
-            self.body = p.loadURDF(str(path), [0, 0, 0], [0, 0, 0, 1], useFixedBase=False,
-                                   flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+        if rigid:
+            self.body = load_rigid(p, path, joints)
+        else:
+            with silence_stdout():
+                self.body = p.loadURDF(str(path), [0, 0, 0], [0, 0, 0, 1], useFixedBase=False,
+                                       flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
         self.links: dict[str, int] = {p.getBodyInfo(self.body)[0].decode(): -1}
         self.joints: dict[str, int] = {}
         for j in range(p.getNumJoints(self.body)):
@@ -149,4 +171,4 @@ class FreeHand:
         return out
 
 
-__all__ = ["FINGER_FORCE", "FreeHand", "ghost_robot", "hand_urdf_path", "stiff_contacts"]
+__all__ = ["FINGER_FORCE", "FreeHand", "ghost_robot", "hand_urdf_path", "load_rigid", "stiff_contacts"]

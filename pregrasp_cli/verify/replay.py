@@ -152,12 +152,13 @@ def _replay_push(ctx: _Ctx, s: dict, T0: np.ndarray, where: str) -> tuple[dict, 
     press = np.asarray(s["press_direction"], float)
     gap = float(s.get("press_gap") or 0.0)  # the fingers' start distance, part of the commanded press depth
     backoff = float(s.get("press_backoff") or 0.0)  # how far back the hand starts (the fingers' penetration)
+    rigid = s.get("pushing_hand", "jointed") == "rigid"  # plans from before it was recorded pushed jointed
     obj = ctx.trial.obj
     with _world(ctx) as world:
         arm = set(world.arm_joint_names)
         hand = {n: v for n, v in j0.items() if n not in arm}
         sim = sp.push(world, obj.mesh, obj.spec.mass, T0, palm, times, hand, press, friction=obj.spec.friction,
-                      gap=gap, backoff=backoff)
+                      gap=gap, backoff=backoff, rigid=rigid)
     errs = [_pose_error(T, _pose(w["object_pose"], f"{where}.waypoints[{k}].object_pose", src))
             for k, (T, w) in enumerate(zip(sim["object_poses"], wps))]
     return sim, errs
