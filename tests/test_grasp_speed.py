@@ -51,9 +51,9 @@ def test_a_sample_ending_at_joints_lift_tested_before_reuses_that_lift(monkeypat
 def test_a_sample_whose_lift_fails_is_lift_tested_at_the_next_grip_strength(monkeypatch):
     """Each lifted sample tries the grip strengths in order until one holds; that lift is the winner's."""
     from pregrasp_cli.phases import grasp as G
-    from pregrasp_cli.phases.grasp_lift import GRIP_TORQUES
+    from pregrasp_cli.phases.grasp_lift import FINGER_TORQUE, GRIP_TORQUES
 
-    assert GRIP_TORQUES[0] == G.GRIP_TORQUES[0] and len(GRIP_TORQUES) >= 2
+    assert GRIP_TORQUES[0] == FINGER_TORQUE and len(GRIP_TORQUES) >= 2
     simulated = []
 
     def lift(w, obj, pose, grasp, joints, *, finger_torque, seed):
@@ -92,3 +92,18 @@ def test_a_softer_grip_is_tried_only_after_a_lift_that_carried_the_object_for_a_
     assert not softer_grip_may_hold(result(False, LEFT_BEHIND))  # stayed on the table as the hand rose
     assert not softer_grip_may_hold(result(False, float("nan")))  # the lifted pose was unreachable
     assert not softer_grip_may_hold(result(True, 0.004))
+
+
+def test_light_objects_get_a_third_gentler_grip():
+    """grip_torques: every object the GRIP_TORQUES, softer and softer; one of at most LIGHT_OBJECT_MASS
+    then LIGHT_GRIP, softer still. plan_types uses them by default."""
+    import inspect
+
+    from pregrasp_cli.phases import grasp as G
+    from pregrasp_cli.phases.grasp_lift import GRIP_TORQUES, LIGHT_GRIP, LIGHT_OBJECT_MASS, grip_torques
+
+    assert list(GRIP_TORQUES) == sorted(set(GRIP_TORQUES), reverse=True) and LIGHT_GRIP < GRIP_TORQUES[-1]
+    assert grip_torques(1.5) == grip_torques(LIGHT_OBJECT_MASS + 1e-6) == GRIP_TORQUES
+    assert grip_torques(0.02) == grip_torques(LIGHT_OBJECT_MASS) == (*GRIP_TORQUES, LIGHT_GRIP)
+    for fn in (G.plan_types, G.grasp_phase, G.direct_grasp):
+        assert inspect.signature(fn).parameters["finger_torques"].default is None

@@ -9,7 +9,7 @@ For each grasp type, :class:`~pregrasp_cli.phases.grasp_sampling.GraspSampler` a
 samples level by level (refining the resolution when no sample is stable); the stable samples of
 each batch are ranked by the Ferrari-Canny epsilon (L1) and lift-tested in physics
 (:func:`~pregrasp_cli.phases.grasp_lift.lift_test`), best first, each at the grip strengths of
-:data:`~pregrasp_cli.phases.grasp_lift.GRIP_TORQUES` in order (a softer grip only after a lift whose
+:func:`~pregrasp_cli.phases.grasp_lift.grip_torques` in order (a softer grip only after a lift whose
 object slipped or turned in the hand, :func:`~pregrasp_cli.phases.grasp_lift.softer_grip_may_hold`).
 The first that passes wins.
 ``result.success`` needs force closure AND a passed lift. Two-handed grasp types are reported as
@@ -32,7 +32,7 @@ from pregrasp_cli.errors import InputError
 from pregrasp_cli.geometry import matrix_to_pose, pose_to_matrix, region_polygon_world, transform_points
 from pregrasp_cli.model import GraspType, Pose
 from pregrasp_cli.phases.context import Trial
-from pregrasp_cli.phases.grasp_lift import GRIP_TORQUES, lift_test, softer_grip_may_hold
+from pregrasp_cli.phases.grasp_lift import grip_torques, lift_test, softer_grip_may_hold
 from pregrasp_cli.phases.grasp_sampling import GraspSample, GraspSampler
 from pregrasp_cli.phases.poses import arm_ready
 from pregrasp_cli.quality import DEFAULT_MU, evaluate_grasp
@@ -92,7 +92,7 @@ def _quality_dict(q) -> dict[str, Any]:
 
 
 def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], *, seed: int = 0,
-               mu: float = DEFAULT_MU, finger_torques: tuple[float, ...] = GRIP_TORQUES,
+               mu: float = DEFAULT_MU, finger_torques: tuple[float, ...] | None = None,
                max_level: int = MAX_LEVEL, time_cap: float | None = None) -> dict[str, Any]:
     """Try ``grasps``; the first force-closure grasp that passes the lift wins.
 
@@ -100,9 +100,11 @@ def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], 
     repeat"): every grasp type is tried at level 0 in the given order, then at level 1, and so
     on. ``time_cap`` bounds the seconds spent on each grasp type. Returns the ``grasp`` section
     (conventions.md) with ``tried`` (per type: reason, samples, refinements, stable samples,
-    lifts, seconds) and ``success`` / ``reason``.
+    lifts, seconds) and ``success`` / ``reason``. ``finger_torques``: the grip strengths to lift-test
+    with, in order (default: :func:`~pregrasp_cli.phases.grasp_lift.grip_torques` of the object's mass).
     """
     obj = trial.obj
+    finger_torques = grip_torques(obj.spec.mass) if finger_torques is None else tuple(finger_torques)
     tried: list[dict[str, Any]] = []
     live: list[tuple[GraspType, dict[str, Any], dict[str, int]]] = []
     t_start = time.perf_counter()
@@ -240,7 +242,7 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
 
 
 def grasp_phase(world, store, trial: Trial, object_pose: Pose, *, category: str, preshape: str | None = None,
-                seed: int = 0, mu: float = DEFAULT_MU, finger_torques: tuple[float, ...] = GRIP_TORQUES,
+                seed: int = 0, mu: float = DEFAULT_MU, finger_torques: tuple[float, ...] | None = None,
                 max_level: int = MAX_LEVEL, reached: str | None = None) -> dict[str, Any]:
     """The context grasp planner: ``G_F`` of ``preshape`` at ``object_pose``, ranked by the templates' order.
 
@@ -260,7 +262,7 @@ def grasp_phase(world, store, trial: Trial, object_pose: Pose, *, category: str,
 
 
 def direct_grasp(world, store, trial: Trial, object_pose: Pose, *, seed: int = 0, mu: float = DEFAULT_MU,
-                 time_cap: float = DIRECT_TIME_CAP, finger_torques: tuple[float, ...] = GRIP_TORQUES,
+                 time_cap: float = DIRECT_TIME_CAP, finger_torques: tuple[float, ...] | None = None,
                  max_level: int = MAX_LEVEL) -> dict[str, Any]:
     """The context-free baseline (A9, Part C item 14): every grasp type in seeded random order."""
     if not time_cap > 0:

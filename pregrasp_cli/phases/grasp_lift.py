@@ -45,6 +45,14 @@ FINGER_TORQUE = 0.8  # N m per hand joint (0.3-1.0 held in the measured prototyp
 #: 0 against 3); at 1.0 or 1.5: 12; with 0.8, then 0.5: 22. The torque that held is recorded in
 #: the plan's ``lift_test.finger_torque`` (``pregrasp verify`` replays with it).
 GRIP_TORQUES = (FINGER_TORQUE, 0.5)
+#: A third, gentler grip (N m) for objects of at most :data:`LIGHT_OBJECT_MASS` (:func:`grip_torques`):
+#: 0.5 N m still pushes a 20 g ruler out of an edge pinch. ``bench_grasp.py`` ruler pose 1: 3885
+#: samples without a lift that held at 0.8 then 0.5; its first edge pinch holds at 0.35 alone. For
+#: every object the third grip made bench_grasp 23 of 24 (dictionary pose 1 holds at none of
+#: 0.35-1.6 N m), but in Table 2 the book's extra lifts (it slips further at each softer grip) used
+#: up its simulation budget before its fallbacks: 11 of 18 dictionaries against 15.
+LIGHT_GRIP = 0.35
+LIGHT_OBJECT_MASS = 0.1  # kg: the CD (16 g) and the ruler (20 g); the next bundled object is 0.3 kg
 SQUEEZE = 1.5  # rad beyond the contact configuration, towards joints_closed (the motors stall on the object)
 #: Shadow Hand E joint efforts (N m, sr_description) by joint-name suffix; fingers are 2 N m.
 #: A hand joint's torque bound is ``finger_torque * effort / 2``: the thumb base is stronger than
@@ -116,6 +124,12 @@ class LiftResult:
 #: that failed at 0.8 N m in ``bench_grasp.py`` (at 06cb594), 193 left the object 3 cm or more behind,
 #: and none of those held at 0.5 N m; the 21 that did had slipped 0.025 m or less, or turned.
 LEFT_BEHIND = 1.5 * ABORT_DISPLACEMENT
+
+
+def grip_torques(mass: float) -> tuple[float, ...]:
+    """The grip strengths (N m) an object of ``mass`` kg is lift-tested with, in order: :data:`GRIP_TORQUES`,
+    then :data:`LIGHT_GRIP` when it weighs at most :data:`LIGHT_OBJECT_MASS`."""
+    return GRIP_TORQUES + ((LIGHT_GRIP,) if float(mass) <= LIGHT_OBJECT_MASS else ())
 
 
 def softer_grip_may_hold(result: LiftResult) -> bool:
