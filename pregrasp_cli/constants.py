@@ -41,8 +41,11 @@ MAX_OBJECT_EXTENT = 5.0
 #: Default work budget of a `plan` trial, in simulated seconds of physics (every push and lift of the
 #: trial, 240 steps each): no new fallback attempt starts after it. Counted in physics steps rather
 #: than on a clock, so that a plan is the same on any machine under any load. A trial here runs about
-#: 3 simulated seconds per wall-clock second (one core), so 180 s take about a minute.
-SIM_BUDGET = 180.0
+#: 3 simulated seconds per wall-clock second (one core), so 300 s take about two minutes. It was 180 s:
+#: the dictionary's edge wraps spend up to 100 s of lifts per grasp phase, and at 180 s three Table 2
+#: dictionaries stopped before their last fallback; at 300 s one of them succeeds there (17), the
+#: other two run out of fallbacks (the trials that succeed never reach either budget).
+SIM_BUDGET = 300.0
 #: Fallback limits of `plan` (method.md A4; PlanConfig and the CLI options both read these): slides per
 #: preshape and manipulation (the first + "another target in F"), manipulations of M_t per preshape,
 #: adapted preshapes tried, and restarts from the best slide by Qm.

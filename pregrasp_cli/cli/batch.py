@@ -12,9 +12,9 @@ from pregrasp_cli.console import get_console
 from pregrasp_cli.constants import MAX_MANIPULATIONS, MAX_PRESHAPES, MAX_RESTARTS, MAX_TARGETS, SIM_BUDGET
 
 #: Default seconds after which a `plan` trial is stopped and recorded as failed: a guard against a
-#: trial that hangs, well above what the work budget (constants.SIM_BUDGET, about a minute here) lets
+#: trial that hangs, well above what the work budget (constants.SIM_BUDGET, about two minutes here) lets
 #: a trial run, since a timeout that fires makes the plan depend on the machine's speed and load.
-PLAN_TRIAL_TIMEOUT = 150.0
+PLAN_TRIAL_TIMEOUT = 300.0
 #: Default seconds per `bench` trial (single-class: its cap + 60 s).
 BENCH_TRIAL_TIMEOUT = 600.0
 SINGLE_CLASS_CAP = 900.0  # s, method.md A10 / Part C 19
