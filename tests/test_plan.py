@@ -375,8 +375,13 @@ def test_shell_pipe_gives_the_plan_of_plan(tmp_env, tmp_path):
     subprocess.run([sys.executable, "-m", "pregrasp_cli", "plan", str(mesh), "-o", str(out), "--seed", "0",
                     "--workers", "1", "--trial-timeout", "0"], env=env, capture_output=True, timeout=600)
     plan = json.loads((out / "stapler-00.json").read_text())
-    for key in ("classify", "adapt"):
-        assert strip(chain[key]) == strip(plan[key])
+    assert strip(chain["classify"]) == strip(plan["classify"])
+    restarts = plan["plan"]["restarts"]
+    if not restarts:
+        assert strip(chain["adapt"]) == strip(plan["adapt"])
+    else:  # the plan's adapt is its last round's: adapted where the round before left the object
+        assert restarts[0]["object_pose"] == chain["slide"]["object_pose_final"]  # the chain's slide is round 0's
+        assert restarts[-1]["object_pose"] == plan["adapt"]["pose_initial"]
     first = plan["plan"]["attempts"][0]
     assert first["kind"] == "initial"
     assert first["sections_sha256"]["slide"] == P.section_digest(chain["slide"])
