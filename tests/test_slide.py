@@ -132,7 +132,7 @@ def test_slide_reaches_region_and_replays(scene):
     _, pw = _worlds(scene)
     with pw:
         sim = sp.push(pw, mesh, mass, T0, palm, [wp["t"] for wp in wps], hand_joints, sec["press_direction"],
-                      gap=sec["press_gap"], backoff=sec["press_backoff"], rigid=sec["pushing_hand"] == "rigid")
+                      gap=sec["press_gap"], backoff=sec["press_backoff"], rigid=sp.pushed_rigid(sec))
     assert np.linalg.norm(sim["T_final"][:3, 3] - final[:3, 3]) < 0.01, (sim["T_final"][:3, 3], final[:3, 3])
     assert rotation_angle(sim["T_final"][:3, :3], final[:3, :3]) < np.radians(5)
     again, *_ = _run(scene)

@@ -211,7 +211,7 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
     section["press_direction"] = [float(v) for v in press_dir]
     section["press_gap"] = gap
     section["press_backoff"] = backoff
-    section["pushing_hand"] = "rigid" if sp.RIGID_HAND else "jointed"  # how verify replays the pushes
+    section["pushing_hand"] = sp.pushing_hand(sp.RIGID_HAND)  # every push below uses it, and so does verify
     # nearest targets first (short pushes slip least); a side push moves the object along press_dir, so
     # targets within about 45 deg of it come before all others
     side = press_dir[2] > -0.5
@@ -251,7 +251,7 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
         # commanded as recorded (the palm poses through their pose dicts), so that verify replays this very push
         sim = sp.push(physics_world, mesh, mass, T0_recorded, [sp.as_recorded(T) for T in path.palm], times, hand,
                       press_dir, friction=friction, extend=extend, max_extensions=MAX_CORRECTIONS, gap=gap,
-                      backoff=backoff)
+                      backoff=backoff, rigid=sp.pushed_rigid(section))
         world.set_object_pose(body, T0)
         times = sim["times"]
         check = sr.pose_checks(reg, sim["T_final"], mesh, margin=sr.IN_REGION_MARGIN)

@@ -10,8 +10,8 @@ finger still touches it, and the path is rejected if any joint moves more than
 :func:`push` (dynamics, Part C item 7 validation mode): on a fresh physics state, the object
 rests at its pose and a free, rigid copy of the hand (:class:`~pregrasp_cli.sim.free_hand.FreeHand`,
 joints frozen at the adapted preshape: :data:`RIGID_HAND`) is moved along the palm poses of the
-verified path by a force-limited constraint at 240 Hz with 50 solver iterations; the object moves only through contact forces (nothing attaches it, nothing
-teleports it). The hand presses with a controlled normal force: the constraint's target lies
+verified path by a force-limited constraint at 240 Hz with 50 solver iterations; the object moves
+only through contact forces (nothing attaches it, nothing teleports it). The hand presses with a controlled normal force: the constraint's target lies
 :data:`PRESS_DEPTH` into the object along the mean contact normal and its force limit is
 ``F_n = max(MIN_PRESS, PRESS_MARGIN * mu_t m g / (mu_h - mu_t))`` (from the drag condition
 ``mu_h F_n > mu_t (F_n + m g)``; with ``mu_h <= mu_t`` no force drags the object and
@@ -185,6 +185,17 @@ def plan_path(world, body: int, T_world_object: np.ndarray, arm_start: JointStat
         world.set_joints(saved, couple=False)
 
 
+def pushing_hand(rigid: bool) -> str:
+    """The plan's ``slide.pushing_hand`` for a push with ``rigid``: ``"rigid"`` or ``"jointed"``."""
+    return "rigid" if rigid else "jointed"
+
+
+def pushed_rigid(section: dict) -> bool:
+    """Whether a slide section's pushes ran with the rigid hand (sections without ``pushing_hand`` predate
+    it: their pushes were jointed)."""
+    return section.get("pushing_hand", pushing_hand(False)) == pushing_hand(True)
+
+
 def press_force(mu_hand: float, mu_table: float, mass: float, g: float = 9.81) -> float:
     """The normal force (N) the hand presses with (see the module docstring)."""
     if mu_hand <= mu_table:
@@ -285,8 +296,8 @@ def push(world, mesh, mass: float, T_world_object: np.ndarray, palm_poses: list[
     penetrate the object there: the hand starts that far back along ``press_dir`` (a hand placed
     inside the object kicks it away as the contact resolves). The press then builds up over
     :data:`PRESS_RAMP` of :data:`SETTLE`. ``rigid``: the hand's joints frozen at ``hand_joints``
-    (:data:`RIGID_HAND`; a plan records it as ``slide.pushing_hand``). ``extend``, if given, is called at the end of the motion with
-    the simulated object pose (4, 4) and the current time, while the hand still presses; it
+    (:data:`RIGID_HAND`; a plan records it as ``slide.pushing_hand``). ``extend``, if given, is called
+    at the end of the motion with the simulated object pose (4, 4) and the current time, while the hand still presses; it
     returns ``(palm_poses, times)`` (absolute times, multiples of the time step) of a verified
     correction to follow, or None (at most ``max_extensions`` times). Returns ``object_poses``
     ((4, 4) at each waypoint), ``hand_poses`` (simulated palm (4, 4) at each waypoint), ``contact``

@@ -152,7 +152,7 @@ def _replay_push(ctx: _Ctx, s: dict, T0: np.ndarray, where: str) -> tuple[dict, 
     press = np.asarray(s["press_direction"], float)
     gap = float(s.get("press_gap") or 0.0)  # the fingers' start distance, part of the commanded press depth
     backoff = float(s.get("press_backoff") or 0.0)  # how far back the hand starts (the fingers' penetration)
-    rigid = s.get("pushing_hand", "jointed") == "rigid"  # plans from before it was recorded pushed jointed
+    rigid = sp.pushed_rigid(s)  # plans from before it was recorded pushed jointed
     obj = ctx.trial.obj
     with _world(ctx) as world:
         arm = set(world.arm_joint_names)
