@@ -9,6 +9,7 @@ import pytest
 
 from pregrasp_cli import assets, constants
 from pregrasp_cli.cli import main
+from pregrasp_cli.errors import InputError
 from pregrasp_cli.model import JointState
 from pregrasp_cli.phases.context import make_trial, open_world
 from pregrasp_cli.phases.grasp import direct_grasp, feasible_grasp_types, plan_types
@@ -190,10 +191,11 @@ def test_stapler_in_its_final_region_is_grasped_and_lifted(store, trial):
         others = [b for b in world.bodies() if b != world.robot]
         self_hits = world.robot_collisions(exclude=others)  # the arm planner refuses a goal in self-collision
         grasp = store.grasp_types([section["grasp_type"]])[0]
-        again = lift_test(world, trial.obj, pose, grasp, JointState.from_dict(section["joints"]))
+        again = lift_test(world, trial.obj, pose, grasp, JointState.from_dict(section["joints"]),
+                          finger_torque=section["lift_test"]["finger_torque"])
     finally:
         world.close()
-    # every lift runs on a fresh simulation: the planner's lift is the one a replay gets
+    # every lift runs on a fresh simulation: the planner's lift is the one a replay gets (at its grip)
     assert again.to_dict() == section["lift_test"]
     assert section["success"] is True and section["force_closure"] is True
     assert section["lift_test"]["passed"] and section["lift_test"]["object_displacement"] <= 0.01
@@ -484,24 +486,70 @@ def test_an_edge_pinch_with_the_fingers_outwards_keeps_the_thumb_beyond_the_edge
     assert cd_outwards == []
 
 
-def test_a_lift_passes_only_when_every_shifted_lift_holds(monkeypatch):
+@pytest.mark.parametrize("lifted_by", ["free hand", "arm"])
+def test_a_lift_passes_only_when_every_shifted_lift_holds(monkeypatch, lifted_by):
     from pregrasp_cli.phases import grasp_lift as GL
 
     runs = []
 
-    def fake(world, obj, pose, grasp, joints, *, finger_torque, seed, shift):
+    def result(shift, finger_torque):
         runs.append(shift)
         disp = {(0.0, 0.0, 0.0): 0.004, (1e-4, 0.0, 0.0): 0.007, (0.0, 1e-4, 0.0): 0.005}.get(tuple(shift), 0.003)
         return GL.LiftResult(disp <= limit, disp, 0.0, 0.1, 0.1, finger_torque, "held" if disp <= limit else "slipped")
 
-    monkeypatch.setattr(GL, "lift_once", fake)
+    def arm(world, obj, pose, grasp, joints, *, finger_torque, seed, shift):
+        return result(shift, finger_torque)
+
+    def free(world, obj, pose, path, *, finger_torque, shift):
+        assert path == "path"  # worked out once per test, before the first lift
+        return result(shift, finger_torque)
+
+    monkeypatch.setattr(GL, "lift_once", arm)
+    monkeypatch.setattr(GL, "free_lift_once", free)
+    monkeypatch.setattr(GL, "free_lift_path", lambda world, grasp, joints, *, seed: "path")
     limit = 0.01
-    r = GL.lift_test(None, None, None, None, None)
+    r = GL.lift_test(None, None, None, None, None, lifted_by=lifted_by)
     assert r.passed and r.object_displacement == 0.007 and len(runs) == len(GL.PROBES) == 5
     runs.clear()
     limit = 0.006  # the second shifted lift slips: the test fails there and stops
-    r = GL.lift_test(None, None, None, None, None)
+    r = GL.lift_test(None, None, None, None, None, lifted_by=lifted_by)
     assert not r.passed and r.object_displacement == 0.007 and len(runs) == 2
+    with pytest.raises(InputError, match="lifted_by"):
+        GL.lift_test(None, None, None, None, None, lifted_by="crane")
+
+
+def test_the_free_hand_of_the_lift_stands_where_the_robots_hand_is(store, trial):
+    """free_lift_path works out the palm pose and hand joints on the robot; the FreeHand placed with
+    them puts every hand link where the robot's is, and keeps the robot's self-collision exclusions."""
+    from pregrasp_cli.phases import grasp_lift as GL
+    from pregrasp_cli.phases.poses import arm_ready
+    from pregrasp_cli.sim.free_hand import FreeHand
+    from pregrasp_cli.sim.world import COLLISION_MARGIN
+
+    world = open_world(trial)
+    try:
+        grasp = store.grasp_types(["tripod"])[0]
+        world.set_joints(arm_ready(world))
+        world.set_joints(grasp.joints_closed)
+        joints = world.get_joints()
+        w = world.scratch()
+        path = GL.free_lift_path(w, grasp, joints)
+        robot_links = {name: w.link_pose(name) for name in w.link_index if name.startswith("rh_")}
+        robot = w.robot
+        assert path.excluded == tuple(sorted((w.link_name(robot, a), w.link_name(robot, b))
+                                             for a, b in w.disabled_pairs))  # none on the bundled robot
+        assert abs(path.T_lift[2, 3] - path.T_palm0[2, 3] - GL.LIFT_HEIGHT) < 1e-12
+        squeezing = [n for n in w.hand_joint_names if path.squeeze[n] != path.hand_joints[n]]
+        assert squeezing  # the tripod closes its digits
+        w.reset_simulation(robot=False)
+        hand = FreeHand(w, path.T_palm0, path.hand_joints, max_force=GL.HAND_LIFT_FORCE,
+                        self_collision=path.excluded, margin=COLLISION_MARGIN)
+        free_links = {name: hand.link_pose(name) for name in robot_links if name in hand.links}
+    finally:
+        world.close()
+    assert len(free_links) >= 25
+    for name, T in free_links.items():
+        assert np.allclose(T, robot_links[name], atol=1e-6), name
 
 
 def test_a_lift_fails_when_the_object_turns_in_the_hand_even_if_its_centre_stays():

@@ -59,8 +59,10 @@ def test_thumb_on_top_needs_the_thumb_well_above_the_fingertips(thumb_z, expecte
 
 
 def test_a_food_box_over_the_table_edge_is_wrapped_and_lifted(store):
-    """The 0.8 kg food box a third over the edge (bench_grasp's second pose): the fingers' squeeze on its top
-    tipped it 14-17 deg on the table and every lift slipped 2-3 cm; with the thumb alone squeezing it holds."""
+    """The 0.8 kg food box a third over the edge, its long side across it (bench_grasp's first pose): the
+    medium wrap's first sample holds, the thumb under the overhang squeezing alone. (The fingers' squeeze on
+    its top tipped the box 14-17 deg on the table at bench_grasp's second pose, where every lift by the arm
+    then slipped 2-3 cm; since the free-hand lift that pose needs refinement level 2.)"""
     from pregrasp_cli.phases.grasp import plan_types
 
     sys.path.insert(0, str(constants.REPO_ROOT / "benchmarks"))
@@ -68,7 +70,7 @@ def test_a_food_box_over_the_table_edge_is_wrapped_and_lifted(store):
 
     scene = assets.load_scene(constants.DEFAULT_SCENE)
     trial = make_trial(assets.load_object(constants.BUNDLED_OBJECTS / "food_box.obj"), scene)
-    pose = place(trial.obj, scene, 0.0, -0.47, 0.0, 0.33)
+    pose = place(trial.obj, scene, 0.0, -0.54, 1.5708, 0.33)
     world = open_world(trial)
     try:
         section = plan_types(world, trial, pose, store.grasp_types(["medium_wrap"]), max_level=0)

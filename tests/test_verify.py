@@ -258,22 +258,29 @@ def test_real_grasp_and_trajectory_checks(grasp_plan, env):
     assert st["slide.replay"] == "skipped"
 
 
-def test_the_lift_replays_at_the_grip_strength_the_plan_records(grasp_plan, env, monkeypatch):
+def test_the_lift_replays_at_the_grip_strength_and_with_the_carrier_the_plan_records(grasp_plan, env, monkeypatch):
+    """``lift_test.finger_torque`` and ``lift_test.lifted_by`` (the free hand, or the arm for plans from
+    before it was recorded): verify's replay lifts at that grip and carries the hand that way."""
     from pregrasp_cli.phases import grasp_lift as GL
     from pregrasp_cli.store import TemplateStore
 
+    assert grasp_plan["grasp"]["lift_test"]["lifted_by"] == GL.LIFTED_BY == "free hand"
     seen = []
 
-    def lift(world, obj, pose, grasp, joints, *, finger_torque, seed):
-        seen.append(finger_torque)
+    def lift(world, obj, pose, grasp, joints, *, finger_torque, seed, lifted_by):
+        seen.append((finger_torque, lifted_by))
         return GL.LiftResult(True, 0.001, 0.0, 0.1, 0.1, finger_torque, "held")
 
     monkeypatch.setattr(GL, "lift_test", lift)
     plan = copy.deepcopy(grasp_plan)
     plan["grasp"]["lift_test"]["finger_torque"] = GL.GRIP_TORQUES[-1]  # a grasp that held at the softer grip
+    old = copy.deepcopy(plan)
+    del old["grasp"]["lift_test"]["lifted_by"]
     with TemplateStore.open(env["folder"] / "db.sqlite") as store:
         assert check(verify_plan(plan, "grasp.json", store=store), "grasp.lift")["status"] == "pass"
-    assert seen == [GL.GRIP_TORQUES[-1]] != [GL.FINGER_TORQUE]
+        verify_plan(old, "grasp.json", store=store)
+    assert seen == [(GL.GRIP_TORQUES[-1], "free hand"), (GL.GRIP_TORQUES[-1], "arm")]
+    assert GL.GRIP_TORQUES[-1] != GL.FINGER_TORQUE
 
 
 def test_joint_outside_limit_is_caught(grasp_plan):

@@ -1,11 +1,14 @@
 """The lift test in physics (issue "Phase 4: grasp"; pybullet-notes "Contact and friction").
 
 From a fresh physics state (``World.reset_simulation`` and the object added again at its pose, so
-the result depends on nothing tried before): the robot is set to the grasp configuration, the
+the result depends on nothing tried before): the hand is set to the grasp configuration, the
 fingers squeeze with bounded joint torques (position control towards a target beyond the contact
-configuration, with a force limit = the torque bound), the arm lifts the palm by ``LIFT_HEIGHT``
-along world z (joint-space interpolation between two IK solutions, position control) and holds for
-``HOLD_TIME``. The test passes when, in the palm frame, the object's centre of mass moved less
+configuration, with a force limit = the torque bound), the hand is lifted by ``LIFT_HEIGHT``
+along world z and held for ``HOLD_TIME``. By default (:data:`LIFTED_BY`) the hand alone is
+simulated, its forearm carried by a stiff constraint along the lifted path, whose end the arm's IK
+must reach (:func:`free_lift_path`, :func:`free_lift_once`); ``lifted_by="arm"`` simulates the
+whole robot, the arm under position control between two IK solutions (:func:`lift_once`).
+The test passes when, in the palm frame, the object's centre of mass moved less
 than ``MAX_DISPLACEMENT`` and the object turned less than ``MAX_ROTATION`` from the end of the
 squeeze to the end of the hold, and the object rose. A check every ``CHECK_EVERY`` steps of the lift
 and hold ends the test, failed, as soon as the object slipped more than ``ABORT_DISPLACEMENT`` or
@@ -25,7 +28,10 @@ import numpy as np
 from pregrasp_cli.geometry import invert, outward, pose_to_matrix, rotation_angle
 from pregrasp_cli.model import GraspType, JointState, Pose
 from pregrasp_cli.sim import TIME_STEP
+from pregrasp_cli.errors import InputError
 from pregrasp_cli.sim.contact import contact_model, set_contact_model
+from pregrasp_cli.sim.free_hand import FreeHand
+from pregrasp_cli.sim.world import COLLISION_MARGIN
 
 LIFT_HEIGHT = 0.10  # m
 HOLD_TIME = 1.0  # s
@@ -95,6 +101,16 @@ CHECK_EVERY = 24  # steps between slip checks
 #: edge (since reverted) turned past 10 deg during the lift and settled back within it.
 ABORT_DISPLACEMENT = 2 * MAX_DISPLACEMENT
 ABORT_ROTATION = 2 * MAX_ROTATION
+#: How the lift test carries the hand, recorded as ``lift_test.lifted_by`` (``pregrasp verify``
+#: replays with it; plans without it were lifted by the arm): "free hand" (:func:`free_lift_once`:
+#: the hand alone, carried by a constraint along the lifted path, which the arm's IK checks) or
+#: "arm" (:func:`lift_once`: the whole robot, its arm joints under position control). The arm's 7
+#: jointed links cost a step 0.88-0.91 ms against 0.69-0.75 ms for the hand alone, in contact (food
+#: box and stapler grasps). Measured with both (bench_grasp, 24 trials): 23 of 24 each, median grasp
+#: phase 7.2 s by the arm, 6.35 s by the free hand; Table 2's pre-grasp trials 139 and 140 of 144.
+LIFTED_BY = "free hand"
+LIFT_MODES = ("free hand", "arm")
+HAND_LIFT_FORCE = 2000.0  # N: the force limit of the constraint carrying the free hand
 
 
 @dataclass(frozen=True)
@@ -109,6 +125,7 @@ class LiftResult:
     finger_torque: float
     reason: str
     lift_away: float = 0.0  # m: the commanded horizontal move away from the base axis (LIFT_AWAY)
+    lifted_by: str = "arm"  # LIFT_MODES
 
     def to_dict(self) -> dict:
         return {"passed": self.passed, "object_displacement": self.object_displacement,
@@ -116,6 +133,7 @@ class LiftResult:
                 "hand_rise": self.hand_rise, "finger_torque": self.finger_torque,
                 "lift_height": LIFT_HEIGHT, "hold_time": HOLD_TIME, "max_displacement": MAX_DISPLACEMENT,
                 "max_rotation": MAX_ROTATION, "lift_away": self.lift_away,
+                "lifted_by": self.lifted_by,
                 "reason": self.reason}
 
 
@@ -216,17 +234,53 @@ PROBES = ((0.0, 0.0, 0.0), (1e-4, 0.0, 0.0), (0.0, 1e-4, 0.0), (-1e-4, 0.0, 0.0)
 
 
 def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointState, *,
-              finger_torque: float = FINGER_TORQUE, seed: int = 0) -> LiftResult:
-    """:func:`lift_once` at ``object_pose`` shifted by each of :data:`PROBES`; passes when every run
-    holds. Returns the first failing run, else the one that moved the object most."""
+              finger_torque: float = FINGER_TORQUE, seed: int = 0, lifted_by: str | None = None) -> LiftResult:
+    """One lift at ``object_pose`` shifted by each of :data:`PROBES`; passes when every run holds.
+    Returns the first failing run, else the one that moved the object most.
+
+    ``lifted_by`` (default :data:`LIFTED_BY`): ``"free hand"`` (:func:`free_lift_once`, after the
+    lifted pose is checked by the arm's IK once, :func:`free_lift_path`) or ``"arm"`` (:func:`lift_once`).
+    """
+    lifted_by = LIFTED_BY if lifted_by is None else lifted_by
+    if lifted_by not in LIFT_MODES:
+        raise InputError(f"must be one of {', '.join(LIFT_MODES)}, got {lifted_by!r}", field="lift_test.lifted_by")
+    if lifted_by == "arm":
+        def run(shift):
+            return lift_once(world, obj, object_pose, grasp, joints, finger_torque=finger_torque, seed=seed,
+                             shift=shift)
+    else:
+        path = free_lift_path(world, grasp, joints, seed=seed)
+        if isinstance(path, LiftResult):
+            return dataclasses.replace(path, finger_torque=float(finger_torque), lifted_by=lifted_by)
+
+        def run(shift):
+            return free_lift_once(world, obj, object_pose, path, finger_torque=finger_torque, shift=shift)
     worst = None
     for shift in PROBES:
-        r = lift_once(world, obj, object_pose, grasp, joints, finger_torque=finger_torque, seed=seed, shift=shift)
+        r = run(shift)
         if not r.passed:
             return r
         if worst is None or r.object_displacement > worst.object_displacement:
             worst = r
     return worst
+
+
+def lifted_palm(world, joints: JointState, *, seed: int = 0):
+    """The palm's pose with the robot at ``joints`` (set there), and lifted: ``LIFT_HEIGHT`` up and the
+    first of :data:`LIFT_AWAY` away from the arm's base axis that the arm's IK reaches. Returns
+    ``(T_palm0, T_lift, ik, lift_away)``; ``ik.success`` is False when none is reached."""
+    palm, arm = world.hand.palm_link, world.arm_joint_names
+    q = joints.as_map()
+    T_palm0 = world.link_pose(palm)
+    away = outward(world.scene.robot.base_pose.position, T_palm0[:3, 3])  # from the arm's base axis to the palm
+    for shift_away in LIFT_AWAY:
+        T_lift = T_palm0.copy()
+        T_lift[:2, 3] += shift_away * away
+        T_lift[2, 3] += LIFT_HEIGHT
+        ik = world.arm_ik(palm, T_lift, seed=JointState(tuple(arm), tuple(q[n] for n in arm)), max_tries=4, rng=seed)
+        if ik.success:
+            break
+    return T_palm0, T_lift, ik, shift_away
 
 
 def lift_once(world, obj, object_pose: Pose, grasp: GraspType, joints: JointState, *,
@@ -261,19 +315,10 @@ def lift_once(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
     if any(shift):
         world.set_object_pose(body, Pose(tuple(np.add(object_pose.position, shift)), object_pose.quat_xyzw))
     world.set_joints(joints)
-    palm, arm = world.hand.palm_link, world.arm_joint_names
     q = joints.as_map()
-    q_arm0 = {n: q[n] for n in arm}
-    T_palm0 = world.link_pose(palm)
-    away = outward(world.scene.robot.base_pose.position, T_palm0[:3, 3])  # from the arm's base axis to the palm
-    for shift_away in LIFT_AWAY:
-        T_lift = T_palm0.copy()
-        T_lift[:2, 3] += shift_away * away
-        T_lift[2, 3] += LIFT_HEIGHT
-        ik = world.arm_ik(palm, T_lift, seed=JointState(tuple(arm), tuple(q_arm0.values())), max_tries=4, rng=seed)
-        if ik.success:
-            break
-    else:
+    q_arm0 = {n: q[n] for n in world.arm_joint_names}
+    T_palm0, T_lift, ik, shift_away = lifted_palm(world, joints, seed=seed)
+    if not ik.success:
         return LiftResult(False, float("nan"), float("nan"), 0.0, 0.0, finger_torque,
                           f"lifted pose unreachable: {ik.reason}")
     q_arm1 = ik.joints.as_map()
@@ -286,17 +331,88 @@ def lift_once(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
     return dataclasses.replace(r, lift_away=float(shift_away))
 
 
+@dataclass(frozen=True)
+class FreeLiftPath:
+    """What a free-hand lift (:func:`free_lift_once`) needs from the robot, worked out once per lift
+    test on the robot at the grasp joints (:func:`free_lift_path`)."""
+
+    T_palm0: np.ndarray  # (4, 4) world pose of the palm at the grasp
+    T_lift: np.ndarray  # (4, 4) the lifted palm pose, reachable by the arm
+    lift_away: float  # m, the horizontal move of LIFT_AWAY that reached it
+    hand_joints: dict  # hand joint name -> rad at the grasp (couplings applied)
+    squeeze: dict  # hand joint name -> rad: the squeeze targets (couplings applied)
+    excluded: tuple  # (link name, link name) pairs the robot never lets collide
+
+
+def free_lift_path(world, grasp: GraspType, joints: JointState, *, seed: int = 0) -> FreeLiftPath | LiftResult:
+    """The palm at the grasp and lifted (by the arm's IK, from the arm at ``joints``, first of
+    :data:`LIFT_AWAY` that it reaches), the squeeze targets and the robot's excluded self-collision
+    pairs; a failed :class:`LiftResult` when no lifted pose is reachable. Resets ``world``'s simulation."""
+    world.reset_simulation()
+    world.set_joints(joints)
+    hand = world.hand_joint_names
+    T_palm0, T_lift, ik, shift_away = lifted_palm(world, joints, seed=seed)
+    if not ik.success:
+        return LiftResult(False, float("nan"), float("nan"), 0.0, 0.0, FINGER_TORQUE,
+                          f"lifted pose unreachable: {ik.reason}")
+    fingers = world.hand.fingers
+    now = world.get_joints().as_map()
+    squeeze = world.couple(squeeze_targets(grasp, joints, hand, fingers, upside_down=thumb_on_top(world, fingers)))
+    robot = world.robot
+    excluded = tuple(sorted((world.link_name(robot, a), world.link_name(robot, b)) for a, b in world.disabled_pairs))
+    return FreeLiftPath(T_palm0, T_lift, float(shift_away), {n: now[n] for n in hand}, squeeze, excluded)
+
+
+def free_lift_once(world, obj, object_pose: Pose, path: FreeLiftPath, *, finger_torque: float = FINGER_TORQUE,
+                   shift=(0.0, 0.0, 0.0)) -> LiftResult:
+    """One lift by the hand alone: the simulation reset without the robot, the object at ``object_pose``
+    moved by ``shift`` (3,) m, the hand (:class:`~pregrasp_cli.sim.free_hand.FreeHand`, with the
+    robot's self-collisions and collision margin) at the grasp, its forearm carried by a constraint
+    of :data:`HAND_LIFT_FORCE` that holds the palm's pose and then moves it straight up to
+    ``path.T_lift`` over ``LIFT_TIME``. The fingers squeeze and the hold is measured as in
+    :func:`lift_once`; the arm's joints, held at ``ARM_FORCE`` there, are what the constraint stands
+    for here (they cost 40% of each step: 0.50 against 0.29 ms for the hand alone)."""
+    world.reset_simulation(robot=False)
+    world.stats["lift_runs"] += 1
+    body = world.add_object(obj.mesh, obj.spec.mass, object_pose, name=obj.name, friction=obj.spec.friction,
+                            visual=False)
+    if any(shift):
+        world.set_object_pose(body, Pose(tuple(np.add(object_pose.position, shift)), object_pose.quat_xyzw))
+    hand = FreeHand(world, path.T_palm0, path.hand_joints, max_force=HAND_LIFT_FORCE,
+                    self_collision=path.excluded, margin=COLLISION_MARGIN)
+    set_contact_model(world, hand.body, None, anchor=ANCHOR)
+    set_contact_model(world, body, [-1], anchor=ANCHOR)
+    hand.drive(path.squeeze, torque_bounds(path.squeeze, finger_torque))
+    rise = path.T_lift[:3, 3] - path.T_palm0[:3, 3]
+
+    def move(a: float) -> None:
+        T = path.T_palm0.copy()
+        T[:3, 3] += a * rise
+        hand.command(T)
+    r = _lift_and_hold(world, body, hand.palm_pose, move, path.T_palm0, finger_torque)
+    return dataclasses.replace(r, lift_away=path.lift_away, lifted_by="free hand")
+
+
 def _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finger_torque) -> LiftResult:
-    """The dynamic part of :func:`lift_test` (robot at the grasp, contact model set)."""
+    """The dynamic part of :func:`lift_once` (robot at the grasp, contact model set)."""
     palm = world.hand.palm_link
     arm, hand = world.arm_joint_names, world.hand_joint_names
     world.drive_joints(q_arm0, ARM_FORCE)
     fingers = world.hand.fingers
     targets = squeeze_targets(grasp, joints, hand, fingers, upside_down=thumb_on_top(world, fingers))
     world.drive_joints(targets, torque_bounds(hand, finger_torque))
+
+    def move(a: float) -> None:
+        world.drive_joints({n: (1 - a) * q_arm0[n] + a * q_arm1[n] for n in arm}, ARM_FORCE)
+    return _lift_and_hold(world, body, lambda: world.link_pose(palm), move, T_palm0, finger_torque)
+
+
+def _lift_and_hold(world, body, palm_pose, move, T_palm0, finger_torque) -> LiftResult:
+    """Squeeze (the hand's motors already set), then lift (``move(a)``: the hand's lift command at
+    fraction ``a`` of it) and hold, checking the object's pose in the palm (``palm_pose()``: (4, 4))."""
     world.step(int(round(SQUEEZE_TIME / TIME_STEP)))
     T_obj_start = pose_to_matrix(world.object_pose(body))
-    T_palm_obj0 = invert(world.link_pose(palm)) @ T_obj_start
+    T_palm_obj0 = invert(palm_pose()) @ T_obj_start
     n_lift = int(round(LIFT_TIME / TIME_STEP))
     n_hold = int(round(HOLD_TIME / TIME_STEP))
 
@@ -304,20 +420,19 @@ def _squeeze_and_lift(world, body, grasp, joints, q_arm0, q_arm1, T_palm0, finge
     com0 = (T_palm_obj0 @ com)[:3]
 
     def left_its_pose() -> bool:
-        T = invert(world.link_pose(palm)) @ pose_to_matrix(world.object_pose(body))
+        T = invert(palm_pose()) @ pose_to_matrix(world.object_pose(body))
         return (float(np.linalg.norm((T @ com)[:3] - com0)) > ABORT_DISPLACEMENT
                 or float(rotation_angle(T[:3, :3], T_palm_obj0[:3, :3])) > ABORT_ROTATION)
 
     aborted = False
     for k in range(1, n_lift + n_hold + 1):
         if k <= n_lift:
-            a = lift_profile(k / n_lift, LIFT_PROFILE)
-            world.drive_joints({n: (1 - a) * q_arm0[n] + a * q_arm1[n] for n in arm}, ARM_FORCE)
+            move(lift_profile(k / n_lift, LIFT_PROFILE))
         world.step(1)
         if k % CHECK_EVERY == 0 and left_its_pose():
             aborted = True
             break  # the object has moved in the hand: no need to simulate the rest
-    T_palm = world.link_pose(palm)
+    T_palm = palm_pose()
     T_obj = pose_to_matrix(world.object_pose(body))
     T_palm_obj = invert(T_palm) @ T_obj
     disp = float(np.linalg.norm((T_palm_obj @ com)[:3] - com0))

@@ -15,7 +15,7 @@ so that the constraint saturates at ``max_force``: the normal force on the objec
 from __future__ import annotations
 
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -74,19 +74,26 @@ class FreeHand:
     closely (a 1 kg hand under a 1 N limit lags by centimetres when it starts moving).
     ``rigid`` freezes every hand joint at ``joints`` (:func:`load_rigid`): the hand is then one rigid
     body of the same links, instead of one whose joints are held by motors of :data:`FINGER_FORCE`.
+    ``self_collision``: link-name pairs that may not collide with each other; given (even empty), the
+    hand's other links collide with each other as the World's robot's do (its ``disabled_pairs``),
+    parents and children excepted. ``margin``: the collision margin (m) of every link, as the
+    World gives its robot's (``None``: pybullet's default).
     """
 
     def __init__(self, world, T_world_palm, joints: Mapping[str, float], *, max_force: float,
-                 urdf: str | Path | None = None, mass_scale: float = 1.0, rigid: bool = False):
+                 urdf: str | Path | None = None, mass_scale: float = 1.0, rigid: bool = False,
+                 self_collision: Iterable[tuple[str, str]] | None = None, margin: float | None = None):
         self.world = world
         p = world._p
         path = Path(urdf) if urdf is not None else hand_urdf_path(world)
         if rigid:
             self.body = load_rigid(p, path, joints)
         else:
+            flags = pybullet.URDF_USE_INERTIA_FROM_FILE
+            if self_collision is not None:
+                flags |= pybullet.URDF_USE_SELF_COLLISION | pybullet.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
             with silence_stdout():
-                self.body = p.loadURDF(str(path), [0, 0, 0], [0, 0, 0, 1], useFixedBase=False,
-                                       flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+                self.body = p.loadURDF(str(path), [0, 0, 0], [0, 0, 0, 1], useFixedBase=False, flags=flags)
         self.links: dict[str, int] = {p.getBodyInfo(self.body)[0].decode(): -1}
         self.joints: dict[str, int] = {}
         for j in range(p.getNumJoints(self.body)):
@@ -94,8 +101,13 @@ class FreeHand:
             self.links[info[12].decode()] = j
             if info[2] in (pybullet.JOINT_REVOLUTE, pybullet.JOINT_PRISMATIC):
                 self.joints[info[1].decode()] = j
+        for a, b in self_collision or ():
+            if a in self.links and b in self.links:
+                p.setCollisionFilterPair(self.body, self.body, self.links[a], self.links[b], 0)
         fr = world.scene.friction.hand_object
         for link in self.links.values():
+            if margin is not None:  # its own call: pybullet 3.2.7 drops lateralFriction beside collisionMargin
+                p.changeDynamics(self.body, link, collisionMargin=float(margin))
             p.changeDynamics(self.body, link, lateralFriction=fr)
             info = p.getDynamicsInfo(self.body, link)
             if info[0] > 0 and mass_scale != 1.0:
@@ -124,6 +136,17 @@ class FreeHand:
         p.setJointMotorControlArray(self.body, idx, pybullet.POSITION_CONTROL,
                                     targetPositions=[float(joints[n]) for n in names],
                                     forces=[FINGER_FORCE] * len(idx))
+
+    def drive(self, targets: Mapping[str, float], forces: Mapping[str, float]) -> None:
+        """Position control of the hand joints in ``targets`` towards them, each with its force limit (N m)."""
+        names = [n for n in targets if n in self.joints]
+        self.world._p.setJointMotorControlArray(self.body, [self.joints[n] for n in names], pybullet.POSITION_CONTROL,
+                                                targetPositions=[float(targets[n]) for n in names],
+                                                forces=[float(forces[n]) for n in names])
+
+    def link_pose(self, name: str) -> np.ndarray:
+        """(4, 4) simulated world pose of the hand's link ``name``."""
+        return self.world.body_link_pose(self.body, self.links[name])
 
     def place(self, T_world_palm) -> None:
         """Teleport the hand (set-up only, before any stepping)."""

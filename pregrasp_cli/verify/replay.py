@@ -398,7 +398,7 @@ def check_grasp_lift(ctx: _Ctx) -> Check:
 
     with _world(ctx) as world, silence_stdout():
         r = lift_test(world, ctx.trial.obj, pose, grasp, joints, finger_torque=torque,
-                      seed=int(ctx.plan.get("seed", 0)))
+                      seed=int(ctx.plan.get("seed", 0)), lifted_by=recorded.get("lifted_by", "arm"))
     value = {"passed": r.passed, "object_displacement": r.object_displacement,
              "object_rotation": r.object_rotation, "object_rise": r.object_rise,
              "hand_rise": r.hand_rise, "recorded_passed": recorded.get("passed"),
