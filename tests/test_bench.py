@@ -77,3 +77,31 @@ def test_bench_cli_writes_tables_and_keeps_every_plan(tmp_env, tmp_path):
     assert mis["classify"]["category"] == "flat" and mis["classify"]["forced"]
     single = json.loads((out / "single-class" / "pregrasp" / "box-00.json").read_text())
     assert single["classify"]["category"] == "single_class"
+
+
+def test_bench_runs_the_chosen_methods_on_every_objects_path(tmp_env, tmp_path, monkeypatch):
+    """``--method`` keeps only the pre-grasp planner or the direct baseline; ``--objects`` repeats (each a
+    mesh or a folder), all of them in the run; an experiment with no chosen method is a usage error."""
+    from pregrasp_cli import constants
+    from pregrasp_cli.cli import batch, cli
+
+    ran = []
+
+    def run_trials(jobs, settings, folder, **kw):
+        ran.append((folder.parent.name, folder.name, sorted({j.name for j in jobs})))
+        mode = "pregrasp" if folder.name == "pregrasp" else "direct"
+        return [plan(j.name, "flat", True, mode) for j in jobs]
+
+    monkeypatch.setattr(batch, "run_trials", run_trials)
+    out = tmp_path / "bench"
+    objects = ["--objects", str(constants.BUNDLED_OBJECTS / "cd.obj"), "--objects", str(constants.BUNDLED_OBJECTS / "ruler.obj")]
+    r = CliRunner().invoke(cli, ["bench", "--experiment", "all", "--poses", "1", "--method", "direct", *objects,
+                                 "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    assert ran == [("table2", "direct", ["cd", "ruler"]), ("misclassified", "direct-context", ["cd", "ruler"])]
+    ran.clear()
+    r = CliRunner().invoke(cli, ["bench", "--poses", "1", "--method", "pregrasp", *objects, "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    assert ran == [("table2", "pregrasp", ["cd", "ruler"])]
+    r = CliRunner().invoke(cli, ["bench", "--experiment", "single-class", "--method", "direct", "-o", str(out)])
+    assert r.exit_code == 2 and "single-class has no direct method" in r.output

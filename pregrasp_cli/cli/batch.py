@@ -21,6 +21,12 @@ SINGLE_CLASS_CAP = 900.0  # s, method.md A10 / Part C 19
 
 EXPERIMENTS = ("table2", "single-class", "misclassified")
 FOLDERS = {"pregrasp": "pregrasp", "direct": "direct", "direct (class context)": "direct-context"}
+METHODS = ("pregrasp", "direct")  # bench --method: "direct" is every experiment's direct-grasp baseline
+
+
+def method_kind(method: str) -> str:
+    """The ``--method`` choice a bench method belongs to (``pregrasp`` or ``direct``)."""
+    return "direct" if method.startswith("direct") else "pregrasp"
 
 
 def _workers_option(f):
@@ -227,8 +233,11 @@ def _print_summary(summary, title: str) -> None:
 @_workers_option
 @click.option("-o", "--output", "output", type=click.Path(file_okay=False, path_type=Path), default="bench",
               show_default=True, help="Folder for the plans (<experiment>/<method>/<object>-<pose>.json) and tables.")
-@click.option("--objects", "objects_path", type=click.Path(exists=True, path_type=Path), default=None,
-              help="Test objects (default: the 8 bundled ones).")
+@click.option("--objects", "objects_paths", type=click.Path(exists=True, path_type=Path), multiple=True,
+              help="Test objects, a mesh or a folder; repeatable (default: the 8 bundled ones).")
+@click.option("--method", "methods_chosen", type=click.Choice(METHODS), multiple=True,
+              help="Run only this method: the pre-grasp planner or the direct baseline (Table 2's, or the "
+                   "misclassified run's with the class context); repeatable (default: both).")
 @click.option("--scene", "scene_path", type=click.Path(dir_okay=False, path_type=Path), default=None)
 @click.option("--hand", default=None)
 @click.option("--resume", is_flag=True, help="Skip trials whose plan file is complete.")
@@ -242,7 +251,8 @@ def _print_summary(summary, title: str) -> None:
               help="Seconds per grasp type of the direct baseline (the paper: 20 s).")
 @_config_options
 @click.option("--db", "db_path", type=click.Path(dir_okay=False, path_type=Path), default=None)
-def bench_cmd(experiment, poses, seed, workers, output, objects_path, scene_path, hand, resume, trial_timeout, sim_budget,
+def bench_cmd(experiment, poses, seed, workers, output, objects_paths, methods_chosen, scene_path, hand, resume,
+              trial_timeout, sim_budget,
               single_class_cap, direct_time_cap, max_targets, max_manipulations, max_preshapes, max_restarts,
               db_path) -> None:
     """Reproduce the experiments (method.md A10, A12): the tables beside the published numbers.
@@ -259,7 +269,7 @@ def bench_cmd(experiment, poses, seed, workers, output, objects_path, scene_path
 
     scene_file = scene_path or constants.DEFAULT_SCENE
     scene = assets.load_scene(scene_file)
-    objects = assets.discover_objects([objects_path or constants.BUNDLED_OBJECTS])
+    objects = assets.discover_objects(list(objects_paths) or [constants.BUNDLED_OBJECTS])
     with TemplateStore.open(db_path) as store:
         load_classifier(store, seed)
     timeout = trial_timeout if trial_timeout and trial_timeout > 0 else None
@@ -275,10 +285,16 @@ def bench_cmd(experiment, poses, seed, workers, output, objects_path, scene_path
                           "direct (class context)": (dataclasses.replace(settings, mode="direct_context"), True)},
     }
     chosen = EXPERIMENTS if experiment == "all" else (experiment,)
+    wanted = set(methods_chosen or METHODS)
+    chosen = [name for name in chosen if any(method_kind(m) in wanted for m in runs[name])]
+    if not chosen:
+        raise click.UsageError(f"--experiment {experiment} has no {' or '.join(sorted(wanted))} method")
     tables = []
     for name in chosen:
         methods = {}
         for method, (s, swap) in runs[name].items():
+            if method_kind(method) not in wanted:
+                continue
             jobs = jobs_for(objects, poses, scene=scene, misclassify=swap)
             t = timeout if not s.config.single_class or timeout is None else max(timeout, single_class_cap + 60.0)
             folder = output / name / FOLDERS[method]
