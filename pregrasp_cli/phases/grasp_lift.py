@@ -15,7 +15,8 @@ and hold ends the test, failed, as soon as the object slipped more than ``ABORT_
 turned more than ``ABORT_ROTATION`` (twice the final bounds) in the hand.
 During squeeze and lift the hand links and the object use anchored (static) friction
 (:func:`grasp_contact_model`, ``sim/contact.py``); the friction coefficients stay the scene's, and
-the contact model is undone afterwards so that the World's other users see the default one.
+after the arm's lift the contact model is undone, so that the World's other users see the default one
+(the free hand's lift leaves the World without the robot: its next user resets it).
 """
 
 from __future__ import annotations
@@ -371,7 +372,9 @@ def free_lift_once(world, obj, object_pose: Pose, path: FreeLiftPath, *, finger_
     of :data:`HAND_LIFT_FORCE` that holds the palm's pose and then moves it straight up to
     ``path.T_lift`` over ``LIFT_TIME``. The fingers squeeze and the hold is measured as in
     :func:`lift_once`; the arm's joints, held at ``ARM_FORCE`` there, are what the constraint stands
-    for here (they cost 40% of each step: 0.50 against 0.29 ms for the hand alone)."""
+    for here. Their cost per step, measured: in the air 0.50 ms with the arm against 0.29 ms for the hand
+    alone; grasping (food box, stapler) 0.88-0.91 against 0.69-0.75 ms. Gravity stays on: the
+    constraint carries the hand's weight. The World is left without the robot."""
     world.reset_simulation(robot=False)
     world.stats["lift_runs"] += 1
     body = world.add_object(obj.mesh, obj.spec.mass, object_pose, name=obj.name, friction=obj.spec.friction,

@@ -10,6 +10,10 @@ the client's gravity off and applies the object's weight itself (``phases/slide_
 so that the constraint saturates at ``max_force``: the normal force on the object is then about
 ``max_force`` (see ``phases/slide_physics.py``). The robot body itself is made non-colliding
 (:func:`ghost_robot`) so that only the free hand touches the object.
+
+The lift test (``phases/grasp_lift.py``) uses it too, with gravity on and the robot left out: the
+hand with the robot's self-collisions and collision margin, its joints driven with bounded torques
+(:meth:`FreeHand.drive`), carried up by a constraint strong enough for hand and object.
 """
 
 from __future__ import annotations

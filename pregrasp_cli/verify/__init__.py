@@ -34,7 +34,8 @@ the tolerance it was held to:
     force closure must agree and epsilon (L1, and Linf when recorded) within 1e-6 + 0.1 %.
 ``grasp.lift``
     ``grasp_lift.lift_test`` re-run on a fresh World from the recorded grasp (template from the
-    store, recorded finger torque, the plan's seed); it must hold.
+    store, recorded finger torque and ``lifted_by``, the arm for plans without it, the plan's seed); it
+    must hold.
 
 A plan passes when no check fails (skipped checks are listed as skipped, not as passed; with
 ``strict`` they fail the plan too). The package does no printing; the CLI writes the report.
