@@ -108,6 +108,30 @@ def test_lift_fails_when_the_hand_holds_nothing(store, trial):
     assert result.object_displacement > 0.01 and abs(result.object_rise) < 0.01
 
 
+def test_a_lift_whose_kinematics_another_world_works_out_is_the_same_lift(store, trial):
+    """The grasp phase lets its own World (robot loaded) work out the free hand's lifted path, so that the
+    scratch World need not load the robot per lift: the same result as a lift on a World reset for it,
+    and the kinematic World's joints are put back."""
+    from pregrasp_cli.phases.poses import arm_ready
+
+    world = open_world(trial)
+    try:
+        pose = assets.object_pose_on_table(trial.obj, trial.scene, 0.45, -0.3, 0.0)
+        grasp = store.grasp_types(["medium_wrap"])[0]
+        world.set_joints(arm_ready(world))
+        world.set_joints(grasp.joints_open)
+        joints = world.get_joints()
+        world.set_joints(arm_ready(world))
+        before = world.get_joints()
+        alone = lift_test(world.scratch(), trial.obj, pose, grasp, joints)
+        helped = lift_test(world.scratch(), trial.obj, pose, grasp, joints, kinematics=world)
+        after = world.get_joints()
+    finally:
+        world.close()
+    assert helped == alone and helped.lifted_by == "free hand"
+    assert after == before
+
+
 def test_a_lift_repeats_bit_for_bit_after_other_lifts_on_the_same_scratch_world(store, trial):
     """The grasp phase's lift cache (grasp._plan_level) rests on this: lift A, then B, then A again on
     the one scratch World of a grasp phase gives A's result exactly (each lift resets the simulation)."""
@@ -506,7 +530,7 @@ def test_a_lift_passes_only_when_every_shifted_lift_holds(monkeypatch, lifted_by
 
     monkeypatch.setattr(GL, "lift_once", arm)
     monkeypatch.setattr(GL, "free_lift_once", free)
-    monkeypatch.setattr(GL, "free_lift_path", lambda world, grasp, joints, *, seed: "path")
+    monkeypatch.setattr(GL, "free_lift_path", lambda world, grasp, joints, *, seed, kinematics: "path")
     limit = 0.01
     r = GL.lift_test(None, None, None, None, None, lifted_by=lifted_by)
     assert r.passed and r.object_displacement == 0.007 and len(runs) == len(GL.PROBES) == 5

@@ -56,7 +56,7 @@ def test_a_sample_whose_lift_fails_is_lift_tested_at_the_next_grip_strength(monk
     assert GRIP_TORQUES[0] == FINGER_TORQUE and len(GRIP_TORQUES) >= 2
     simulated = []
 
-    def lift(w, obj, pose, grasp, joints, *, finger_torque, seed):
+    def lift(w, obj, pose, grasp, joints, *, finger_torque, seed, kinematics):
         simulated.append((joints.positions[0], finger_torque))
         held = (joints.positions[0], finger_torque) == (0.2, 0.5)
         return SimpleNamespace(passed=held, reason="held" if held else "object moved 0.015 m in the hand (> x)",

@@ -228,7 +228,7 @@ def _plan_level(world, sampler, state, trial, object_pose, grasp, level, entry, 
                 if lift is None:
                     with silence_stdout():  # on a fresh simulation, as `pregrasp verify` replays it
                         lift = lifts[key] = lift_test(world.scratch(), obj, object_pose, grasp, s.joints,
-                                                      finger_torque=torque, seed=seed)
+                                                      finger_torque=torque, seed=seed, kinematics=world)
                 if lift.passed:
                     # the full quality (with Linf) of the winner only: Linf costs 10-20 ms
                     s.quality = evaluate_grasp(s.contacts, mu=mu, center=sampler.center,

@@ -235,12 +235,15 @@ PROBES = ((0.0, 0.0, 0.0), (1e-4, 0.0, 0.0), (0.0, 1e-4, 0.0), (-1e-4, 0.0, 0.0)
 
 
 def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointState, *,
-              finger_torque: float = FINGER_TORQUE, seed: int = 0, lifted_by: str | None = None) -> LiftResult:
+              finger_torque: float = FINGER_TORQUE, seed: int = 0, lifted_by: str | None = None,
+              kinematics=None) -> LiftResult:
     """One lift at ``object_pose`` shifted by each of :data:`PROBES`; passes when every run holds.
     Returns the first failing run, else the one that moved the object most.
 
     ``lifted_by`` (default :data:`LIFTED_BY`): ``"free hand"`` (:func:`free_lift_once`, after the
     lifted pose is checked by the arm's IK once, :func:`free_lift_path`) or ``"arm"`` (:func:`lift_once`).
+    ``kinematics``: a World with this robot loaded, for the free hand's :func:`free_lift_path` (its joints
+    are put back after), so that ``world`` need not load the robot (default: ``world``, reset first).
     """
     lifted_by = LIFTED_BY if lifted_by is None else lifted_by
     if lifted_by not in LIFT_MODES:
@@ -250,7 +253,7 @@ def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
             return lift_once(world, obj, object_pose, grasp, joints, finger_torque=finger_torque, seed=seed,
                              shift=shift)
     else:
-        path = free_lift_path(world, grasp, joints, seed=seed)
+        path = free_lift_path(world, grasp, joints, seed=seed, kinematics=kinematics)
         if isinstance(path, LiftResult):
             return dataclasses.replace(path, finger_torque=float(finger_torque), lifted_by=lifted_by)
 
@@ -345,11 +348,24 @@ class FreeLiftPath:
     excluded: tuple  # (link name, link name) pairs the robot never lets collide
 
 
-def free_lift_path(world, grasp: GraspType, joints: JointState, *, seed: int = 0) -> FreeLiftPath | LiftResult:
+def free_lift_path(world, grasp: GraspType, joints: JointState, *, seed: int = 0,
+                   kinematics=None) -> FreeLiftPath | LiftResult:
     """The palm at the grasp and lifted (by the arm's IK, from the arm at ``joints``, first of
     :data:`LIFT_AWAY` that it reaches), the squeeze targets and the robot's excluded self-collision
-    pairs; a failed :class:`LiftResult` when no lifted pose is reachable. Resets ``world``'s simulation."""
-    world.reset_simulation()
+    pairs; a failed :class:`LiftResult` when no lifted pose is reachable. Worked out on ``kinematics``
+    (a World with the robot; its joints are put back), else on ``world`` after a reset of its simulation:
+    forward and inverse kinematics depend on the joints alone, so both give the same path."""
+    if kinematics is None:
+        world.reset_simulation()
+        return _free_lift_path(world, grasp, joints, seed)
+    saved = kinematics.get_joints()
+    try:
+        return _free_lift_path(kinematics, grasp, joints, seed)
+    finally:
+        kinematics.set_joints(saved, couple=False)
+
+
+def _free_lift_path(world, grasp: GraspType, joints: JointState, seed: int) -> FreeLiftPath | LiftResult:
     world.set_joints(joints)
     hand = world.hand_joint_names
     T_palm0, T_lift, ik, shift_away = lifted_palm(world, joints, seed=seed)
