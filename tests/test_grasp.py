@@ -108,6 +108,26 @@ def test_lift_fails_when_the_hand_holds_nothing(store, trial):
     assert result.object_displacement > 0.01 and abs(result.object_rise) < 0.01
 
 
+def test_a_hand_without_its_own_urdf_is_lifted_by_the_arm(monkeypatch):
+    """The free-hand lift needs the hand's stand-alone URDF; without one the lift test falls back to the arm."""
+    from types import SimpleNamespace
+
+    from pregrasp_cli.errors import HandError
+    from pregrasp_cli.phases import grasp_lift as GL
+
+    world = SimpleNamespace(hand=SimpleNamespace(name="five-finger"))
+    assert GL.default_carrier(world) == GL.LIFTED_BY == "free hand"
+    world.hand.name = "a-hand-given-by-path"
+    assert GL.default_carrier(world) == "arm"
+    seen = []
+    monkeypatch.setattr(GL, "lift_once", lambda *a, **k: seen.append("arm") or GL.LiftResult(
+        False, 0.02, 0.0, 0.0, 0.1, 0.8, "slipped"))
+    GL.lift_test(world, None, None, None, None)
+    assert seen == ["arm"]
+    with pytest.raises(HandError, match="stand-alone URDF"):
+        GL.hand_urdf_path(world)  # what the free hand would have needed
+
+
 def test_a_lift_whose_kinematics_another_world_works_out_is_the_same_lift(store, trial):
     """The grasp phase lets its own World (robot loaded) work out the free hand's lifted path, so that the
     scratch World need not load the robot per lift: the same result as a lift on a World reset for it,

@@ -29,9 +29,9 @@ import numpy as np
 from pregrasp_cli.geometry import invert, outward, pose_to_matrix, rotation_angle
 from pregrasp_cli.model import GraspType, JointState, Pose
 from pregrasp_cli.sim import TIME_STEP
-from pregrasp_cli.errors import InputError
+from pregrasp_cli.errors import HandError, InputError
 from pregrasp_cli.sim.contact import contact_model, set_contact_model
-from pregrasp_cli.sim.free_hand import FreeHand
+from pregrasp_cli.sim.free_hand import FreeHand, hand_urdf_path
 from pregrasp_cli.sim.world import COLLISION_MARGIN
 
 LIFT_HEIGHT = 0.10  # m
@@ -234,18 +234,28 @@ def grasp_contact_model(world, body: int, *, anchor: bool | None = None, tip_spi
 PROBES = ((0.0, 0.0, 0.0), (1e-4, 0.0, 0.0), (0.0, 1e-4, 0.0), (-1e-4, 0.0, 0.0), (0.0, -1e-4, 0.0))
 
 
+def default_carrier(world) -> str:
+    """:data:`LIFTED_BY`, or ``"arm"`` when the World's hand has no stand-alone URDF to simulate alone
+    (:func:`~pregrasp_cli.sim.free_hand.hand_urdf_path`: the bundled hands have one)."""
+    try:
+        hand_urdf_path(world)
+    except HandError:
+        return "arm"
+    return LIFTED_BY
+
+
 def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointState, *,
               finger_torque: float = FINGER_TORQUE, seed: int = 0, lifted_by: str | None = None,
               kinematics=None) -> LiftResult:
     """One lift at ``object_pose`` shifted by each of :data:`PROBES`; passes when every run holds.
     Returns the first failing run, else the one that moved the object most.
 
-    ``lifted_by`` (default :data:`LIFTED_BY`): ``"free hand"`` (:func:`free_lift_once`, after the
+    ``lifted_by`` (default :func:`default_carrier`): ``"free hand"`` (:func:`free_lift_once`, after the
     lifted pose is checked by the arm's IK once, :func:`free_lift_path`) or ``"arm"`` (:func:`lift_once`).
     ``kinematics``: a World with this robot loaded, for the free hand's :func:`free_lift_path` (its joints
     are put back after), so that ``world`` need not load the robot (default: ``world``, reset first).
     """
-    lifted_by = LIFTED_BY if lifted_by is None else lifted_by
+    lifted_by = default_carrier(world) if lifted_by is None else lifted_by
     if lifted_by not in LIFT_MODES:
         raise InputError(f"must be one of {', '.join(LIFT_MODES)}, got {lifted_by!r}", field="lift_test.lifted_by")
     if lifted_by == "arm":
