@@ -261,6 +261,25 @@ def test_in_process_timeout_records_a_failed_plan(settings):
     assert "classify" in plan  # the phases finished before the timeout are kept
 
 
+def test_the_in_process_timeout_is_not_swallowed_by_code_that_tolerates_errors():
+    """A trial whose code catches ``Exception`` where the alarm strikes (trimesh's mesh.split fallback does)
+    still stops at its timeout."""
+    from pregrasp_cli.phases import plan_batch as PB
+
+    def run(state, job, report):
+        report({"partial": job})
+        try:
+            time.sleep(2.0)
+        except Exception:  # noqa: BLE001 - what the test is about
+            pass
+        return {"result": "finished"}
+
+    got = []
+    PB._run_here(["j"], lambda: {"run_fn": run}, (), lambda state, job, partial, reason: {"result": reason,
+                 "partial": partial}, lambda job, plan: got.append(plan), 0.2)
+    assert got == [{"result": "trial timeout: stopped after 0.2 s", "partial": {"partial": "j"}}]
+
+
 def test_worker_timeout_kills_and_replaces_the_worker(settings):
     t0 = time.monotonic()
     got = P.run_plans([job("water_jug"), job("cd")], settings, workers=1, timeout=4.0)

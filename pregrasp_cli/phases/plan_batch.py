@@ -30,8 +30,10 @@ from multiprocessing.connection import wait
 from typing import Any
 
 
-class TrialTimeout(Exception):
-    """Raised inside an in-process trial by the watchdog."""
+class TrialTimeout(BaseException):
+    """Raised inside an in-process trial by the watchdog. A BaseException, as KeyboardInterrupt is: code
+    that tolerates failures with ``except Exception`` (trimesh's graph back-ends, a qhull fallback)
+    must not swallow it when the alarm strikes there, or the trial runs on past its timeout."""
 
 
 def default_workers() -> int:
