@@ -206,13 +206,20 @@ def lift_profile(a: float, profile: str = "linear") -> float:
     return a
 
 
-def grasp_contact_model(world, body: int, *, anchor: bool | None = None, tip_spinning: float | None = None):
-    """Apply the lift's contact model to hand links and object ``body``; returns an undo callable."""
+def grasp_contact_model(world, body: int, *, hand=None, anchor: bool | None = None,
+                        tip_spinning: float | None = None):
+    """Apply the lift's contact model to hand links and object ``body``; returns an undo callable.
+
+    The hand is the World's robot's (:func:`hand_links`), or ``hand``, a
+    :class:`~pregrasp_cli.sim.free_hand.FreeHand` (every link of it)."""
     anchor = ANCHOR if anchor is None else anchor
     tip_spinning = TIP_SPINNING if tip_spinning is None else tip_spinning
-    robot = world.robot
-    links = hand_links(world)
-    tips = [world.link_id(f.tip_link) for f in world.hand.fingers]
+    if hand is None:
+        robot, links = world.robot, hand_links(world)
+        tips = [world.link_id(f.tip_link) for f in world.hand.fingers]
+    else:
+        robot, links = hand.body, sorted(hand.links.values())
+        tips = [hand.links[f.tip_link] for f in world.hand.fingers]
     before = {(robot, k): contact_model(world, robot, k)["spinning"] for k in tips}
     before[(body, -1)] = contact_model(world, body, -1)["spinning"]
     set_contact_model(world, robot, links, anchor=anchor)
@@ -279,6 +286,12 @@ def lift_test(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
     return worst
 
 
+def unreachable(ik, finger_torque: float) -> LiftResult:
+    """The failed lift of a grasp whose lifted pose the arm's IK (``ik``) does not reach."""
+    return LiftResult(False, float("nan"), float("nan"), 0.0, 0.0, float(finger_torque),
+                      f"lifted pose unreachable: {ik.reason}")
+
+
 def lifted_palm(world, joints: JointState, *, seed: int = 0):
     """The palm's pose with the robot at ``joints`` (set there), and lifted: ``LIFT_HEIGHT`` up and the
     first of :data:`LIFT_AWAY` away from the arm's base axis that the arm's IK reaches. Returns
@@ -333,8 +346,7 @@ def lift_once(world, obj, object_pose: Pose, grasp: GraspType, joints: JointStat
     q_arm0 = {n: q[n] for n in world.arm_joint_names}
     T_palm0, T_lift, ik, shift_away = lifted_palm(world, joints, seed=seed)
     if not ik.success:
-        return LiftResult(False, float("nan"), float("nan"), 0.0, 0.0, finger_torque,
-                          f"lifted pose unreachable: {ik.reason}")
+        return unreachable(ik, finger_torque)
     q_arm1 = ik.joints.as_map()
     world.set_joints(joints)
     undo = grasp_contact_model(world, body)
@@ -380,8 +392,7 @@ def _free_lift_path(world, grasp: GraspType, joints: JointState, seed: int) -> F
     hand = world.hand_joint_names
     T_palm0, T_lift, ik, shift_away = lifted_palm(world, joints, seed=seed)
     if not ik.success:
-        return LiftResult(False, float("nan"), float("nan"), 0.0, 0.0, FINGER_TORQUE,
-                          f"lifted pose unreachable: {ik.reason}")
+        return unreachable(ik, FINGER_TORQUE)
     fingers = world.hand.fingers
     now = world.get_joints().as_map()
     squeeze = world.couple(squeeze_targets(grasp, joints, hand, fingers, upside_down=thumb_on_top(world, fingers)))
@@ -409,8 +420,7 @@ def free_lift_once(world, obj, object_pose: Pose, path: FreeLiftPath, *, finger_
         world.set_object_pose(body, Pose(tuple(np.add(object_pose.position, shift)), object_pose.quat_xyzw))
     hand = FreeHand(world, path.T_palm0, path.hand_joints, max_force=HAND_LIFT_FORCE,
                     self_collision=path.excluded, margin=COLLISION_MARGIN)
-    set_contact_model(world, hand.body, None, anchor=ANCHOR)
-    set_contact_model(world, body, [-1], anchor=ANCHOR)
+    grasp_contact_model(world, body, hand=hand)  # no undo: the next lift resets the simulation
     hand.drive(path.squeeze, torque_bounds(path.squeeze, finger_torque))
     rise = path.T_lift[:3, 3] - path.T_palm0[:3, 3]
 
