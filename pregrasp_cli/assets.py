@@ -420,24 +420,28 @@ def sample_placements(
     reachable: Callable[[Pose], bool] | None = None,
     *,
     scene_file: str | Path | None = None,
+    first: int | None = None,
 ) -> list[Pose]:
     """Draw ``scene.placement.count`` resting poses uniformly in the placement rectangle and yaw range.
 
     With reachability ``redraw`` and a ``reachable`` test, poses it refuses are drawn again; after
     ``placement.max_draws`` draws in all an InputError names ``placement.max_draws``. The draws
     depend only on the seed and the object's name, never on the order objects are processed.
+    ``first``: only the first that many poses (at most ``count``), the same as the full list's
+    first ones, drawn (and tested) without the rest.
     """
     pl = scene.placement
     rng = placement_rng(obj.name, pl.seed)
     cx, cy = pl.center
     sx, sy = pl.size
     test = reachable if pl.reachability == "redraw" else None
+    wanted = pl.count if first is None else min(int(first), pl.count)
     poses: list[Pose] = []
     draws = 0
-    while len(poses) < pl.count:
+    while len(poses) < wanted:
         if draws >= pl.max_draws:
             raise InputError(
-                f"only {len(poses)} of {pl.count} poses for {obj.name!r} were reachable after {draws} draws",
+                f"only {len(poses)} of {wanted} poses for {obj.name!r} were reachable after {draws} draws",
                 file=scene_file,
                 field="placement.max_draws",
             )

@@ -401,3 +401,20 @@ def test_sampling_redraws_unreachable_and_gives_up():
 
     ignore = dataclasses.replace(scene, placement=dataclasses.replace(scene.placement, reachability="ignore"))
     assert len(assets.sample_placements(obj, ignore, lambda p: False)) == 18
+
+
+def test_the_first_placements_are_the_full_lists_first_and_test_fewer_draws():
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    obj = _box_obj()
+    calls = []
+
+    def reachable(pose):
+        calls.append(pose)
+        return pose.position[1] > -0.2
+
+    full = assets.sample_placements(obj, scene, reachable)
+    n_full = len(calls)
+    calls.clear()
+    first = assets.sample_placements(obj, scene, reachable, first=3)
+    assert first == full[:3] and len(calls) < n_full
+    assert assets.sample_placements(obj, scene, reachable, first=99) == full

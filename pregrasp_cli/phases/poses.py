@@ -118,5 +118,5 @@ def select_pose(trial: Trial, world, *, pose: str | tuple[float, float, float] |
     if isinstance(pose_index, bool) or not isinstance(pose_index, int) or not 0 <= pose_index < count:
         raise InputError(f"must be an integer in [0, {count - 1}] (placement.count = {count})", field="--pose-index")
     placements = assets.sample_placements(trial.obj, trial.scene, reachable_test(world, trial.obj),
-                                          scene_file=trial.scene_path)
+                                          scene_file=trial.scene_path, first=pose_index + 1)
     return trial.with_pose(placements[pose_index], pose_index)
