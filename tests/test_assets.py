@@ -384,15 +384,20 @@ def test_sampling_deterministic_inside_region_and_resting(box_mesh_file):
     assert len({round(p.position[0], 9) for p in a}) == len(a)
 
 
-def test_sampling_redraws_unreachable_and_gives_up():
-    scene = assets.load_scene(constants.DEFAULT_SCENE)
-    obj = _box_obj()
+def _counting_reachable():
+    """A reachability test (y > -0.2) and the list of the poses it was asked about."""
     calls = []
 
     def reachable(pose):
         calls.append(pose)
         return pose.position[1] > -0.2
+    return reachable, calls
 
+
+def test_sampling_redraws_unreachable_and_gives_up():
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    obj = _box_obj()
+    reachable, calls = _counting_reachable()
     poses = assets.sample_placements(obj, scene, reachable)
     assert len(poses) == 18 and all(p.position[1] > -0.2 for p in poses) and len(calls) > 18
     expect_error(assets.sample_placements, obj, scene, lambda p: False, scene_file="s.yaml",
@@ -406,12 +411,7 @@ def test_sampling_redraws_unreachable_and_gives_up():
 def test_the_first_placements_are_the_full_lists_first_and_test_fewer_draws():
     scene = assets.load_scene(constants.DEFAULT_SCENE)
     obj = _box_obj()
-    calls = []
-
-    def reachable(pose):
-        calls.append(pose)
-        return pose.position[1] > -0.2
-
+    reachable, calls = _counting_reachable()
     full = assets.sample_placements(obj, scene, reachable)
     n_full = len(calls)
     calls.clear()
