@@ -58,17 +58,22 @@ class FingerClosing:
         link_of = {name: [self._links_below(j) for j in chain] for name, chain in chains.items()}
         for k in range(1, CLOSE_STEPS + 1):
             a = k / CLOSE_STEPS
-            before = {}
-            for name, chain in chains.items():
+            before, targets = {}, {}
+            for name, chain in chains.items():  # every closing finger takes its step...
                 if frozen[name] >= len(chain):
                     continue
                 free = chain[frozen[name]:]
                 prev = dict(zip(free, w.get_joints(free).positions))
                 before[name] = prev
-                target = {j: q_open.get(j, prev[j]) + a * (q_closed.get(j, prev[j]) - q_open.get(j, prev[j]))
-                          for j in free}
-                w.set_joints(target)
-                dist = self._link_distances(self.finger_links[name], 0.05, table=True)
+                targets[name] = {j: q_open.get(j, prev[j]) + a * (q_closed.get(j, prev[j]) - q_open.get(j, prev[j]))
+                                 for j in free}
+                w.set_joints(targets[name])
+            # ...and one distance query serves them all: a link's distance depends on its own pose alone
+            moved = [n for name in targets for n in self.finger_links[name]]
+            step_dist = self._link_distances(moved, 0.05, table=True) if moved else {}
+            for name, target in targets.items():
+                chain, prev, free = chains[name], before[name], list(target)
+                dist = {n: step_dist[n] for n in self.finger_links[name]}
                 if min(dist.values()) < -constants.MAX_PENETRATION:
                     # the step pushes a link into the object or the table: bisect it, then the finger stops
                     lo, hi = 0.0, 1.0
