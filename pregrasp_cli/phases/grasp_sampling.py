@@ -57,6 +57,8 @@ STANDOFF = 0.08
 #: Contacts closer than this on the same link are merged (m).
 CONTACT_MERGE = 0.004
 MAX_APPROACH_STEPS = 40
+#: Farthest hand-object (and hand-table) distance the approach asks pybullet for (m).
+APPROACH_RANGE = 0.5
 #: Rate a link lying on the object by its whole contact region (:mod:`.grasp_contacts`), not one point.
 CONTACT_REGIONS = True
 #: Skip the arm IK of start poses the arm cannot reach (:mod:`.grasp_reach`; same answers, faster).
@@ -524,7 +526,9 @@ class GraspSampler(FingerClosing):
         down = 0.0 if grasp.hand_approach == "fingers" else self.near_part(d)
         limit = STANDOFF + (2 * self.radius if abs(d[2]) < 0.7 or ray is not None else down)
         for _ in range(MAX_APPROACH_STEPS):
-            dist = self._distance(self.hand_links, table=True)
+            # a query range just past the travel left: a farther hand moves by ``limit - travel`` anyway
+            reach = min(APPROACH_RANGE, max(limit - travel, 0.0) + CONTACT_TOL + 1e-3)
+            dist = self._distance(self.hand_links, reach, table=True)
             if dist <= CONTACT_TOL or travel >= limit - 1e-9:
                 break
             step = min(max(dist - 0.5 * CONTACT_TOL, constants.APPROACH_STEP), limit - travel)
