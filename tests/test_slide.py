@@ -392,3 +392,24 @@ def test_ranking_stops_once_enough_configurations_have_rank_0(monkeypatch):
     assert S.rank_candidates(None, [], None, 0.0, None, [], first=3) == [1, 3, 5, 0, 4]
     assert seen == [8, 6]
     assert S.rank_candidates(None, [], None, 0.0, None, [], first=3)[:3] == full[:3]
+
+
+def test_a_push_whose_start_the_arm_cannot_reach_is_refused():
+    """start_collision mirrors the arm path's goal check: the object may be entered 10 mm, no more."""
+    from pregrasp_cli.sim import World
+
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    hand = hands.load_hand("five-finger")
+    mesh = trimesh.creation.box([0.04, 0.04, 0.04])
+    with World(scene, hand, robot_urdf=hands.robot_urdf(hand)) as w:
+        body = w.add_object(mesh, 0.2, make_transform([0.6, -0.35, 0.745]))
+        assert S.start_collision(w, body) is None  # the arm at home, far from the box
+        palm = w.hand.palm_link
+        for depth, refused in ((0.004, False), (0.03, True)):  # the palm this deep in the box
+            gap = min(w.closest_points(w.robot, body, 2.0, link_a=palm), key=lambda c: c.distance)
+            T = pose_to_matrix(w.object_pose(body))
+            T[:3, 3] += (gap.distance + depth) * np.asarray(gap.normal)  # the box moved onto the palm
+            w.set_object_pose(body, matrix_to_pose(T))
+            got = S.start_collision(w, body)
+            assert (got is not None) == refused, (depth, got)
+        assert got.startswith("its start penetrates the object by") and float(got.split(" by ")[1].split()[0]) > 10.0

@@ -33,7 +33,7 @@ from pregrasp_cli.model import JointState, Pose
 from pregrasp_cli.phases import slide_physics as sp
 from pregrasp_cli.phases import slide_region as sr
 from pregrasp_cli.phases.region_fit import fit_memo
-from pregrasp_cli.phases.slide_start import centre_press, lower_onto_top
+from pregrasp_cli.phases.slide_start import centre_press, lower_onto_top, start_collision
 
 YAW_RANGE = 0.25  # rad of hand-yaw variation per target
 YAW_RANGE_EDGE = 1.6  # rad for regions with an overhang bound: the hand turns towards the near edge to reach it
@@ -175,6 +175,11 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
         joints = centre_press(world, body, T0, mesh, joints, links, rng_seed=seed)
         arm = world.get_joints(world.arm_joint_names)
         touching = world.link_contacts(links, body)
+    if (blocked := start_collision(world, body)) is not None:
+        section.update(waypoints=[], object_pose_final=pose_initial.to_dict(), in_final_region=False,
+                       contact_fraction=0.0, max_joint_step=0.0, qm=start["qm"], already_in_region=False,
+                       success=False, reason=f"the arm cannot start the push there: {blocked}")
+        return section
     c0 = np.asarray(start["centroid"])
     rng = np.random.default_rng(seed)
     yaw_range = YAW_RANGE_EDGE if region["overhang"] is not None else YAW_RANGE

@@ -11,12 +11,15 @@ horizontally so that its top contacts lie about the object's centroid, with veri
 finger contact on top and no table collision; shorter shifts are tried when the full one fails.
 :func:`lower_onto_top` puts a hand that hovers over the object (no finger touches it) down onto
 its top, so that such a configuration is a top drag rather than no slide at all.
+:func:`start_collision` says why the arm could not be at a push's start (the plan's arm path to
+it would refuse it), so that no such push is simulated.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from pregrasp_cli import constants
 from pregrasp_cli.geometry import transform_points
 from pregrasp_cli.model import JointState
 
@@ -140,3 +143,29 @@ def lower_onto_top(world, body: int, links: list[str], *, rng_seed: int = 0) -> 
         return world.get_joints()
     world.set_joints(start)
     return None
+
+
+def start_collision(world, body: int) -> str | None:
+    """Why the arm's trajectory could not reach the robot's present configuration (a push's start), or None.
+
+    The check of ``pregrasp plan``'s arm path to a push (``phases/trajectory.py``): the object may be
+    penetrated by up to ``constants.CONTACT_END_TOLERANCE`` there, the table and the robot itself by
+    ``constants.MAX_PENETRATION`` at most (finger on finger included). A push from a start beyond that
+    would be simulated, and could even end in F, but no plan could take the arm there.
+    """
+    names = [*world.arm_joint_names, *(n for n in world.hand_joint_names
+                                        if n not in {c.joint for c in world._couplings})]
+    check = world.collision_fn(names, tol=constants.MAX_PENETRATION,
+                               body_tol={body: constants.CONTACT_END_TOLERANCE, world.table: constants.MAX_PENETRATION})
+    if not check(np.array(world.get_joints(names).positions)):
+        return None
+    world._p.performCollisionDetection()  # the contact points the check read
+    deepest = min(world._p.getContactPoints(bodyA=world.robot, bodyB=body), key=lambda r: r[8], default=None)
+    if deepest is not None and deepest[8] < -constants.CONTACT_END_TOLERANCE:
+        return (f"its start penetrates the object by {-deepest[8] * 1000:.1f} mm "
+                f"(link {world.link_name(world.robot, deepest[3])})")
+    hits = world.robot_collisions(exclude=[body])
+    if hits:
+        a, b, depth = hits[0]
+        return f"its start collides: {a} with {b} ({-depth * 1000:.1f} mm)"
+    return "its start configuration is in collision"
