@@ -19,6 +19,19 @@ from pregrasp_cli import constants
 from pregrasp_cli.errors import InputError
 
 
+def fresh_depth(body_a: int, link_a: int, body_b: int, link_b: int, cid: int) -> float:
+    """The deepest penetration (m, negative) between two links now, by a fresh closest-points query;
+    0.0 when they do not penetrate.
+
+    ``performCollisionDetection`` keeps a persistent contact manifold per pair and, after the robot is
+    set to a far configuration, can report the old points refreshed to the new poses: measured, a
+    palm and a little finger touching (0.1 mm) reported 13 mm of penetration once the finger was
+    straightened, while the links lay 6.5 mm apart. A penetration it reports is confirmed here.
+    """
+    rows = pybullet.getClosestPoints(body_a, body_b, 0.0, linkIndexA=link_a, linkIndexB=link_b, physicsClientId=cid)
+    return min((r[8] for r in rows), default=0.0)
+
+
 class CollisionMixin:
     """Collision checking of robot configurations (uses the World's ``_p``, ``robot``, joints, links)."""
 
@@ -128,7 +141,8 @@ class CollisionMixin:
                     pair = (r[3], r[4]) if r[3] < r[4] else (r[4], r[3])
                     if pair in skip_pairs:
                         continue
-                if r[8] < -tols.get(other if other != robot else own, default_tol):
+                limit = -tols.get(other if other != robot else own, default_tol)
+                if r[8] < limit and fresh_depth(r[1], r[3], other, r[4], cid) < limit:
                     return True
             return False
 
@@ -153,4 +167,4 @@ class CollisionMixin:
         return collision
 
 
-__all__ = ["CollisionMixin"]
+__all__ = ["CollisionMixin", "fresh_depth"]

@@ -31,7 +31,7 @@ from pregrasp_cli.errors import HandError, InputError, SimulationError
 from pregrasp_cli.geometry import invert, make_transform, matrix_to_pose
 from pregrasp_cli.model import Contact, FingerSpec, HandSpec, JointState, Pose, Scene
 from pregrasp_cli.sim import shapes
-from pregrasp_cli.sim.collision import CollisionMixin
+from pregrasp_cli.sim.collision import CollisionMixin, fresh_depth
 from pregrasp_cli.sim.dynamics import DynamicsMixin, as_matrix, pq as _pq
 from pregrasp_cli.sim.ik import IKResult, arm_ik, finger_ik
 from pregrasp_cli.sim.shapes import silence_stdout
@@ -569,7 +569,9 @@ class World(DynamicsMixin, CollisionMixin):
                 a, b = sorted((r[3], r[4]))
                 if (a, b) in self.disabled_pairs or self._parent.get(b) == a:
                     continue
-            hits.append((self.link_name(self.robot, r[3]), self.link_name(other, r[4]), float(r[8])))
+            depth = fresh_depth(self.robot, r[3], other, r[4], self.client_id)  # not a stale manifold point
+            if depth < -tol:
+                hits.append((self.link_name(self.robot, r[3]), self.link_name(other, r[4]), float(depth)))
         return hits
 
     def robot_in_collision(self, exclude: Iterable[int] = (), tol: float = constants.MAX_PENETRATION) -> bool:
