@@ -1,17 +1,18 @@
-"""How hard the lift test's hand joints work: on every simulated lift of ``bench_grasp.py``, the largest
-motor torque of the held joints (those the squeeze leaves at the grasp configuration: the digits
-outside ``grasp.squeeze`` and the wrist) as a fraction of their torque bound, and how many lifts
-drive one of them to its bound. Run by hand, it takes bench_grasp's arguments:
+"""How hard the lift test's hand joints work: on every simulated lift of ``bench_grasp.py``, the
+largest motor torque of the held joints (those the squeeze leaves at their grasp value: the digits
+outside ``grasp.squeeze``, the wrist, and the joints a grasp type opens and closes alike, such as
+most abductions) as a fraction of their torque bound, and how many lifts drive one of them to its
+bound. Run by hand, it takes bench_grasp's arguments:
 
     python benchmarks/lift_torques.py [--only NAME] [--max-level N]
 
-Why it exists: a hand whose held digits are frozen (rigid links instead of joints under motors)
-steps 40-60% faster, which tempted a cheaper lift test. The held digits touch the object (within
-2 mm in nearly every sample) and their motors reach their bounds in most lifts of the heavier
-objects, passing lifts included: frozen, they would carry loads the hand's motors cannot. Its
-output per object, then in all (stdout; bench_grasp's own lines go to stderr): lifts, lifts that
-held, lifts with a held joint at its bound, those of them that held, and the median over lifts of
-the largest held-joint torque (fraction of its bound).
+Why it exists: a hand whose held joints are frozen (rigid links instead of joints under motors)
+steps 40-60% faster, which tempted a cheaper lift test. The held digits touch the object (6 in 10
+within 2 mm at the start), and the held joints' motors reach their bounds in most lifts of the
+heavier objects, passing lifts included: frozen, they would carry loads the hand's motors cannot.
+Its output per object, then in all (stdout; bench_grasp's own lines go to stderr): lifts, lifts
+that held, lifts with a held joint at its bound, those of them that held, and the median over lifts
+of the largest held-joint torque (fraction of its bound).
 """
 
 from __future__ import annotations

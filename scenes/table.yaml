@@ -54,7 +54,8 @@ placement:
   yaw_range: [-3.141592653589793, 3.141592653589793]
   # A pose out of the arm's reach (the planner's IK test) is drawn again (A10).
   reachability: redraw
-  # Give up (an error naming placement.max_draws) when this many draws cannot fill 18 poses.
+  # Give up (an error naming placement.max_draws) when this many draws cannot fill the poses asked for
+  # (a trial's --pose-index K needs the first K+1).
   max_draws: 1000
 
 friction:

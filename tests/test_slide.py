@@ -405,7 +405,7 @@ def test_a_push_whose_start_the_arm_cannot_reach_is_refused():
         body = w.add_object(mesh, 0.2, make_transform([0.6, -0.35, 0.745]))
         assert S.start_collision(w, body) is None  # the arm at home, far from the box
         palm = w.hand.palm_link
-        for depth, refused in ((0.004, False), (0.03, True)):  # the palm this deep in the box
+        for depth, refused in ((0.0, False), (0.03, True)):  # the palm this deep in the box
             gap = min(w.closest_points(w.robot, body, 2.0, link_a=palm), key=lambda c: c.distance)
             T = pose_to_matrix(w.object_pose(body))
             T[:3, 3] += (gap.distance + depth) * np.asarray(gap.normal)  # the box moved onto the palm

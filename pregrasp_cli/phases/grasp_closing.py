@@ -56,6 +56,8 @@ class FingerClosing:
         chains = {f.name: [j for j in f.joints if j not in slaves] for f in w.hand.fingers}
         frozen = {name: 0 for name in chains}  # number of frozen joints from the base
         link_of = {name: [self._links_below(j) for j in chain] for name, chain in chains.items()}
+        finger_of = {j: f.name for f in w.hand.fingers for j in f.joints}
+        crossed = any(finger_of.get(c.joint) != finger_of.get(c.master) for c in w.hand.couplings)
         for k in range(1, CLOSE_STEPS + 1):
             a = k / CLOSE_STEPS
             before, targets = {}, {}
@@ -67,13 +69,19 @@ class FingerClosing:
                 before[name] = prev
                 targets[name] = {j: q_open.get(j, prev[j]) + a * (q_closed.get(j, prev[j]) - q_open.get(j, prev[j]))
                                  for j in free}
-                w.set_joints(targets[name])
-            # ...and one distance query serves them all: a link's distance depends on its own pose alone
+                if not crossed:
+                    w.set_joints(targets[name])
+            # ...and one distance query serves them all: a link's distance depends on its own pose alone,
+            # and a finger's pose on its own joints, unless a coupling ties it to another finger's (the
+            # three-digit hand's F2 spread follows F1's): then each moves and is measured in turn
             moved = [n for name in targets for n in self.finger_links[name]]
-            step_dist = self._link_distances(moved, 0.05, table=True) if moved else {}
+            step_dist = self._link_distances(moved, 0.05, table=True) if moved and not crossed else {}
             for name, target in targets.items():
                 chain, prev, free = chains[name], before[name], list(target)
-                dist = {n: step_dist[n] for n in self.finger_links[name]}
+                if crossed:
+                    w.set_joints(target)
+                dist = ({n: step_dist[n] for n in self.finger_links[name]} if not crossed
+                        else self._link_distances(self.finger_links[name], 0.05, table=True))
                 if min(dist.values()) < -constants.MAX_PENETRATION:
                     # the step pushes a link into the object or the table: bisect it, then the finger stops
                     lo, hi = 0.0, 1.0

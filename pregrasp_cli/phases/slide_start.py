@@ -22,6 +22,7 @@ import numpy as np
 from pregrasp_cli import constants
 from pregrasp_cli.geometry import transform_points
 from pregrasp_cli.model import JointState
+from pregrasp_cli.sim.collision import fresh_depth
 
 MIN_UP = 0.5  # contact normal z from which a contact counts as on top (as slide_physics.press_direction)
 OFF_CENTRE = 0.3  # the hand is moved when its top contacts' centre lies this share of the footprint's reach off
@@ -159,11 +160,11 @@ def start_collision(world, body: int) -> str | None:
                                body_tol={body: constants.CONTACT_END_TOLERANCE, world.table: constants.MAX_PENETRATION})
     if not check(np.array(world.get_joints(names).positions)):
         return None
-    world._p.performCollisionDetection()  # the contact points the check read
-    deepest = min(world._p.getContactPoints(bodyA=world.robot, bodyB=body), key=lambda r: r[8], default=None)
-    if deepest is not None and deepest[8] < -constants.CONTACT_END_TOLERANCE:
-        return (f"its start penetrates the object by {-deepest[8] * 1000:.1f} mm "
-                f"(link {world.link_name(world.robot, deepest[3])})")
+    world._p.performCollisionDetection()  # the pairs the check read, each measured afresh
+    depth, link = min(((fresh_depth(world.robot, r[3], body, r[4], world.client_id), r[3])
+                       for r in world._p.getContactPoints(bodyA=world.robot, bodyB=body)), default=(0.0, -1))
+    if depth < -constants.CONTACT_END_TOLERANCE:
+        return f"its start penetrates the object by {-depth * 1000:.1f} mm (link {world.link_name(world.robot, link)})"
     hits = world.robot_collisions(exclude=[body])
     if hits:
         a, b, depth = hits[0]

@@ -562,15 +562,11 @@ class World(DynamicsMixin, CollisionMixin):
         self._p.performCollisionDetection()
         hits = []
         for r in self._p.getContactPoints(bodyA=self.robot):
-            other = r[2]
-            if r[8] >= -tol or other in exclude:
+            other, (a, b) = r[2], sorted((r[3], r[4]))
+            if r[8] >= -tol or other in exclude or (other == self.robot and (
+                    (a, b) in self.disabled_pairs or self._parent.get(b) == a)):
                 continue
-            if other == self.robot:
-                a, b = sorted((r[3], r[4]))
-                if (a, b) in self.disabled_pairs or self._parent.get(b) == a:
-                    continue
-            depth = fresh_depth(self.robot, r[3], other, r[4], self.client_id)  # not a stale manifold point
-            if depth < -tol:
+            if (depth := fresh_depth(self.robot, r[3], other, r[4], self.client_id)) < -tol:  # not a stale point
                 hits.append((self.link_name(self.robot, r[3]), self.link_name(other, r[4]), float(depth)))
         return hits
 
