@@ -22,7 +22,6 @@ import numpy as np
 from pregrasp_cli import constants
 from pregrasp_cli.geometry import transform_points
 from pregrasp_cli.model import JointState
-from pregrasp_cli.sim.collision import fresh_depth
 
 MIN_UP = 0.5  # contact normal z from which a contact counts as on top (as slide_physics.press_direction)
 OFF_CENTRE = 0.3  # the hand is moved when its top contacts' centre lies this share of the footprint's reach off
@@ -154,17 +153,17 @@ def start_collision(world, body: int) -> str | None:
     ``constants.MAX_PENETRATION`` at most (finger on finger included). A push from a start beyond that
     would be simulated, and could even end in F, but no plan could take the arm there.
     """
-    names = [*world.arm_joint_names, *(n for n in world.hand_joint_names
-                                        if n not in {c.joint for c in world._couplings})]
+    followers = {c.joint for c in world._couplings}
+    names = [*world.arm_joint_names, *(n for n in world.hand_joint_names if n not in followers)]
     check = world.collision_fn(names, tol=constants.MAX_PENETRATION,
                                body_tol={body: constants.CONTACT_END_TOLERANCE, world.table: constants.MAX_PENETRATION})
     if not check(np.array(world.get_joints(names).positions)):
         return None
-    world._p.performCollisionDetection()  # the pairs the check read, each measured afresh
-    depth, link = min(((fresh_depth(world.robot, r[3], body, r[4], world.client_id), r[3])
-                       for r in world._p.getContactPoints(bodyA=world.robot, bodyB=body)), default=(0.0, -1))
-    if depth < -constants.CONTACT_END_TOLERANCE:
-        return f"its start penetrates the object by {-depth * 1000:.1f} mm (link {world.link_name(world.robot, link)})"
+    others = [b for b in world.bodies() if b != body]
+    inside = world.robot_collisions(exclude=others, tol=constants.CONTACT_END_TOLERANCE)  # the object alone
+    if inside:
+        link, _, depth = min(inside, key=lambda h: h[2])
+        return f"its start penetrates the object by {-depth * 1000:.1f} mm (link {link})"
     hits = world.robot_collisions(exclude=[body])
     if hits:
         a, b, depth = hits[0]
