@@ -139,6 +139,23 @@ def test_slide_reaches_region_and_replays(scene):
     assert json.dumps(again, sort_keys=True) == json.dumps(sec, sort_keys=True)  # deterministic
 
 
+def test_a_push_the_arm_cannot_leave_is_not_performed(scene, monkeypatch):
+    """Every push ending where the arm cannot leave: none is performed, each record says why, and the
+    phase stops after MAX_SIMULATIONS of them."""
+    calls = []
+
+    def stuck(world, body, joints, T_final):
+        calls.append(joints)
+        return "its end penetrates the object by 12.5 mm (link rh_lftip)"
+    monkeypatch.setattr(S, "end_collision", stuck)
+    sec, *_ = _run(scene)
+    simulated = [t for t in sec["trials"] if t.get("simulated")]
+    assert not sec["success"] and sec["waypoints"] == [] and 1 <= len(calls) == len(simulated) <= S.MAX_SIMULATIONS
+    assert all(t["reason"].startswith("the arm cannot leave the push's end: its end penetrates") and not t["success"]
+               for t in simulated)
+    assert "its end penetrates the object by 12.5 mm" in sec["reason"]
+
+
 def test_low_hand_friction_does_not_reach_region(scene):
     low = dataclasses.replace(scene, friction=FrictionSpec(hand_object=0.3, object_table=0.3))
     sec, *_ = _run(low)
@@ -413,3 +430,29 @@ def test_a_push_whose_start_the_arm_cannot_reach_is_refused():
             got = S.start_collision(w, body)
             assert (got is not None) == refused, (depth, got)
         assert got.startswith("its start penetrates the object by") and float(got.split(" by ")[1].split()[0]) > 10.0
+
+
+def test_a_push_whose_end_the_arm_cannot_leave_is_named():
+    """end_collision: the same check at the push's last waypoint with the object where the push left
+    it, and the World as it was afterwards (Table 2's water jug 15: the commanded hand 12.5 mm inside)."""
+    from pregrasp_cli.sim import World
+
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    hand = hands.load_hand("five-finger")
+    mesh = trimesh.creation.box([0.04, 0.04, 0.04])
+    with World(scene, hand, robot_urdf=hands.robot_urdf(hand)) as w:
+        T0 = make_transform([0.6, -0.35, 0.745])
+        body = w.add_object(mesh, 0.2, T0)
+        joints = w.get_joints()
+        w.set_joints({n: q + 0.3 for n, q in joints.as_map().items() if n in w.arm_joint_names})
+        moved = w.get_joints()
+        gap = min(w.closest_points(w.robot, body, 2.0, link_a=w.hand.palm_link), key=lambda c: c.distance)
+        for depth, refused in ((0.0, False), (0.03, True)):
+            T = T0.copy()
+            T[:3, 3] += (gap.distance + depth) * np.asarray(gap.normal)  # where the push left the box
+            w.set_joints(joints)  # the World elsewhere: the check sets the end and puts this back
+            got = S.end_collision(w, body, moved, T)
+            assert (got is not None) == refused, (depth, got)
+            assert np.allclose(w.get_joints().positions, joints.positions)
+            assert np.allclose(pose_to_matrix(w.object_pose(body)), T0, atol=1e-6)
+        assert got.startswith("its end penetrates the object by") and float(got.split(" by ")[1].split()[0]) > 10.0

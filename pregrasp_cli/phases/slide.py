@@ -1,22 +1,22 @@
 """Phase 3, ``slide`` (method.md A4 step 3, A8): push the object into the final region F.
 
-:func:`slide` runs the manipulation trials for one adapted contact configuration: up to
-``max_targets`` seeded random targets inside F (:mod:`slide_region`) with varied hand yaw, tried
-nearest first (a side push tries the targets along its push direction first); for each, a
-verified arm path (:func:`slide_physics.motions` interpolates the hand round the robot base in
-polar coordinates, :func:`slide_physics.plan_path` checks IK, continuity and contact per step),
-then a dynamic push along it (:func:`slide_physics.push`) with up to :data:`MAX_CORRECTIONS`
-closed-loop corrections, each verified like the path, when the pushed object misses F. A trial
-succeeds when the object ends in F, upright (10 deg), with finger contact over at least
-``min_contact_fraction`` of the waypoints. For templates with an overhang bound (flat objects
-at the table edge) each target gets the band for the object's extent across the edge at its
-final yaw. When no trial succeeds, the best simulated trial by Qm is the one performed and
-reported; its final object pose is where ``plan`` restarts. An object already in F needs no
-slide. :func:`slide_plan` first ranks the distinct adapted configurations kinematically
-(:func:`candidate_ranks`: no contact, a side push that would have to pull, or a push that would
-tip the object over come last) and simulates at most :data:`MAX_CANDIDATES` of them; within a
-configuration, targets whose push would tip the object and, at an overhang edge, targets where
-the object lies along the edge (a narrow band) come last. The phase does no file IO: it gets a kinematic World, a physics World and the template store.
+:func:`slide` runs the manipulation trials for one adapted contact configuration: up to ``max_targets``
+seeded random targets inside F (:mod:`slide_region`) with varied hand yaw, tried nearest first (a side push
+tries the targets along its push direction first); for each, a verified arm path
+(:func:`slide_physics.motions` interpolates the hand round the robot base in polar coordinates,
+:func:`slide_physics.plan_path` checks IK, continuity and contact per step), then a dynamic push along it
+(:func:`slide_physics.push`) with up to :data:`MAX_CORRECTIONS` closed-loop corrections, each verified like
+the path, when the pushed object misses F. A trial succeeds when the object ends in F, upright (10 deg),
+with finger contact over at least ``min_contact_fraction`` of the waypoints; one whose end the arm cannot
+leave (``end_collision``) is never performed. For templates with an overhang bound (flat objects at the
+table edge) each target gets the band for the object's extent across the edge at its final yaw. When no
+trial succeeds, the best simulated trial by Qm is the one performed and reported; its final object pose is
+where ``plan`` restarts. An object already in F needs no slide. :func:`slide_plan` first ranks the distinct
+adapted configurations kinematically (:func:`candidate_ranks`: no contact, a side push that would have to
+pull, or a push that would tip the object over come last) and simulates at most :data:`MAX_CANDIDATES` of
+them; within a configuration, targets whose push would tip the object and, at an overhang edge, targets
+where the object lies along the edge (a narrow band) come last. The phase does no file IO: it gets a
+kinematic World, a physics World and the template store.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from pregrasp_cli.model import JointState, Pose
 from pregrasp_cli.phases import slide_physics as sp
 from pregrasp_cli.phases import slide_region as sr
 from pregrasp_cli.phases.region_fit import fit_memo
-from pregrasp_cli.phases.slide_start import centre_press, lower_onto_top, start_collision
+from pregrasp_cli.phases.slide_start import centre_press, end_collision, lower_onto_top, start_collision
 
 YAW_RANGE = 0.25  # rad of hand-yaw variation per target
 YAW_RANGE_EDGE = 1.6  # rad for regions with an overhang bound: the hand turns towards the near edge to reach it
@@ -186,7 +186,7 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
     verts0 = transform_points(T0, mesh.vertices)
     base_xy = np.asarray(world.scene.robot.base_pose.position[:2], float)
     follow = 1.0 if press_dir[2] < -0.5 else 0.0  # a press from above turns with the arc; a side push keeps its line
-    simulated: list[tuple[dict, dict]] = []
+    n_simulated = 0  # pushes simulated, those the arm cannot leave included
     best = None
     targets = []
     for _ in range(manip.constraints.max_targets):
@@ -262,20 +262,23 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
         check = sr.pose_checks(reg, sim["T_final"], mesh, margin=sr.IN_REGION_MARGIN)
         frac = float(np.mean(sim["contact"]))
         ok = check["in_region"] and check["upright"] and frac >= manip.constraints.min_contact_fraction
-        record.update(simulated=True, success=bool(ok), contact_fraction=frac, qm=check["qm"],
-                      in_final_region=check["in_region"], upright=check["upright"], tilt=check["tilt"],
-                      overhang=check["overhang"], press_force=sim["press"], normal_force=sim["normal_force"],
-                      object_pose_final=sp.pose_dict(sim["T_final"]), corrections=sim["extensions"],
-                      max_joint_step=path.max_joint_step,
-                      reason=("reached F" if ok else _why(check, frac, manip.constraints.min_contact_fraction)))
         waypoints = [{"t": float(t), "joints": _joint_dict(a, hand), "object_pose": sp.pose_dict(o),
                       "hand_pose": sp.pose_dict(h), "hand_pose_commanded": sp.pose_dict(c), "contact": bool(k)}
                      for t, a, o, h, c, k in zip(times, path.arm, sim["object_poses"], sim["hand_poses"],
                                                  path.palm, sim["contact"])]
-        simulated.append((record, {"waypoints": waypoints, "final_region": reg}))
-        if best is None or record["qm"] > best[0]["qm"] or (ok and not best[0]["success"]):
-            best = simulated[-1]
-        if ok or len(simulated) >= max_simulations:
+        # a push whose end the arm cannot leave is no slide to plan with (its record says why)
+        stuck = end_collision(world, body, JointState.from_dict(waypoints[-1]["joints"]), sim["T_final"])
+        record.update(simulated=True, success=bool(ok and not stuck), contact_fraction=frac, qm=check["qm"],
+                      in_final_region=check["in_region"], upright=check["upright"], tilt=check["tilt"],
+                      overhang=check["overhang"], press_force=sim["press"], normal_force=sim["normal_force"],
+                      object_pose_final=sp.pose_dict(sim["T_final"]), corrections=sim["extensions"],
+                      max_joint_step=path.max_joint_step,
+                      reason=(f"the arm cannot leave the push's end: {stuck}" if stuck else "reached F" if ok
+                              else _why(check, frac, manip.constraints.min_contact_fraction)))
+        n_simulated += 1
+        if not stuck and (best is None or record["qm"] > best[0]["qm"] or (ok and not best[0]["success"])):
+            best = (record, {"waypoints": waypoints, "final_region": reg})
+        if (ok and not stuck) or n_simulated >= max_simulations:
             break
     if best is None:
         reasons = sorted({t["reason"].split(": ", 1)[-1].split(" (")[0] for t in section["trials"]})

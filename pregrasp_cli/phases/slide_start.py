@@ -12,7 +12,8 @@ finger contact on top and no table collision; shorter shifts are tried when the 
 :func:`lower_onto_top` puts a hand that hovers over the object (no finger touches it) down onto
 its top, so that such a configuration is a top drag rather than no slide at all.
 :func:`start_collision` says why the arm could not be at a push's start (the plan's arm path to
-it would refuse it), so that no such push is simulated.
+it would refuse it), so that no such push is simulated; :func:`end_collision` why it could not leave
+a push's end, so that no such push is performed.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from pregrasp_cli import constants
-from pregrasp_cli.geometry import transform_points
+from pregrasp_cli.geometry import matrix_to_pose, transform_points
 from pregrasp_cli.model import JointState
 
 MIN_UP = 0.5  # contact normal z from which a contact counts as on top (as slide_physics.press_direction)
@@ -145,13 +146,14 @@ def lower_onto_top(world, body: int, links: list[str], *, rng_seed: int = 0) -> 
     return None
 
 
-def start_collision(world, body: int) -> str | None:
+def start_collision(world, body: int, where: str = "start") -> str | None:
     """Why the arm's trajectory could not reach the robot's present configuration (a push's start), or None.
 
     The check of ``pregrasp plan``'s arm path to a push (``phases/trajectory.py``): the object may be
     penetrated by up to ``constants.CONTACT_END_TOLERANCE`` there, the table and the robot itself by
     ``constants.MAX_PENETRATION`` at most (finger on finger included). A push from a start beyond that
-    would be simulated, and could even end in F, but no plan could take the arm there.
+    would be simulated, and could even end in F, but no plan could take the arm there. ``where`` names
+    the configuration in the reason (:func:`end_collision` checks a push's end with it).
     """
     followers = {c.joint for c in world._couplings}
     names = [*world.arm_joint_names, *(n for n in world.hand_joint_names if n not in followers)]
@@ -163,9 +165,25 @@ def start_collision(world, body: int) -> str | None:
     inside = world.robot_collisions(exclude=others, tol=constants.CONTACT_END_TOLERANCE)  # the object alone
     if inside:
         link, _, depth = min(inside, key=lambda h: h[2])
-        return f"its start penetrates the object by {-depth * 1000:.1f} mm (link {link})"
+        return f"its {where} penetrates the object by {-depth * 1000:.1f} mm (link {link})"
     hits = world.robot_collisions(exclude=[body])
     if hits:
         a, b, depth = hits[0]
-        return f"its start collides: {a} with {b} ({-depth * 1000:.1f} mm)"
-    return "its start configuration is in collision"
+        return f"its {where} collides: {a} with {b} ({-depth * 1000:.1f} mm)"
+    return f"its {where} configuration is in collision"
+
+
+def end_collision(world, body: int, joints: JointState, T_final: np.ndarray) -> str | None:
+    """Why the arm's trajectory could not leave a push's end, or None: :func:`start_collision` with the
+    robot at ``joints`` (the push's last waypoint) and the object at ``T_final`` (4, 4), where the push
+    left it. The waypoint is the commanded palm pose; the force-limited hand that pushed may have stopped
+    short of it, so that the commanded hand lies inside the object (Table 2's water jug 15: 12.5 mm).
+    The World's joints and the object's pose are put back."""
+    saved, pose = world.get_joints(), world.object_pose(body)
+    try:
+        world.set_object_pose(body, matrix_to_pose(T_final))
+        world.set_joints(joints)
+        return start_collision(world, body, where="end")
+    finally:
+        world.set_joints(saved)
+        world.set_object_pose(body, pose)
