@@ -757,3 +757,30 @@ def test_thumb_on_top_is_false_without_a_thumb_or_without_other_digits():
                             [f("th", "thumb"), f("ff", "finger")])
     assert not thumb_on_top(Tips({"a": np.zeros(3), "b": np.ones(3)}), [f("a", "finger"), f("b", "finger")])
     assert not thumb_on_top(Tips({"th": np.zeros(3)}), [f("th", "thumb")])
+
+
+def test_an_approach_start_where_the_arm_collides_moves_along_the_approach(trial):
+    """free_approach_start keeps a free start as it is, else takes the approach's first free arm
+    configuration (the hand open), else None; the robot ends where it was told to go back to."""
+    from pregrasp_cli.phases.grasp_reach import free_approach_start
+
+    with open_world(trial) as world:
+        arm = world.arm_joint_names
+        limits = world.joint_limits(arm)
+        back = world.get_joints()
+        hand_open = JointState(tuple(world.hand_joint_names), tuple(world.get_joints(world.hand_joint_names).positions))
+        rng = np.random.default_rng(5)
+        free, hit = None, None
+        while free is None or hit is None:
+            world.set_joints(dict(zip(arm, rng.uniform(limits[:, 0], limits[:, 1]).tolist())))
+            q = world.get_joints(arm)
+            if world.robot_collisions():
+                hit = hit or (world.get_joints(), q)
+            else:
+                free = free or (world.get_joints(), q)
+        world.set_joints(back)
+        assert free_approach_start(world, hand_open, free[0], [hit[1]], back) is free[0]
+        got = free_approach_start(world, hand_open, hit[0], [hit[1], free[1]], back)
+        assert got is not None and np.allclose(got.positions, free[0].positions)
+        assert free_approach_start(world, hand_open, hit[0], [hit[1]], back) is None
+        assert np.allclose(world.get_joints().positions, back.positions)

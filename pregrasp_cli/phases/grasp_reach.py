@@ -138,3 +138,26 @@ class ArmReach:
 def _angle(u: np.ndarray, v: np.ndarray) -> float:
     c = float(u @ v) / (float(np.linalg.norm(u)) * float(np.linalg.norm(v)))
     return float(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+def free_approach_start(world, joints_open, first, later, back) -> "JointState | None":
+    """The grasp's approach start for the arm planner: ``first`` (the start pose's arm and open hand),
+    or else the first of ``later`` (the arm's configurations along the approach, with ``joints_open``)
+    that passes the check of the planner's approach (``phases/trajectory.py``: nothing deeper than
+    ``MAX_PENETRATION``, the table half that); None when none does. The sampler checks only the hand at
+    its start pose: an arm folded onto its own wrist there (Table 2's dictionary 15: link 5 14 mm into
+    link 7) made the planner's approach fail. The robot is put back at ``back`` (a JointState)."""
+    followers = {c.joint for c in world._couplings}
+    names = [n for n in world.joint_names if n not in followers]
+    tol = constants.MAX_PENETRATION
+    collide = world.collision_fn(names, tol=tol, body_tol={world.table: 0.5 * tol})  # TABLE_MARGIN
+    try:
+        for k, q in enumerate([first, *later]):
+            if k:
+                world.set_joints(joints_open)
+            world.set_joints(q)
+            if not collide(np.array(world.get_joints(names).positions)):
+                return first if k == 0 else world.get_joints()
+        return None
+    finally:
+        world.set_joints(back)

@@ -46,6 +46,7 @@ from pregrasp_cli.model import Contact, GraspType, JointState, Pose
 from pregrasp_cli.phases.grasp_closing import CONTACT_TOL, FingerClosing
 from pregrasp_cli.phases.grasp_contacts import HullSet, link_cores, link_region, region_contacts
 from pregrasp_cli.phases.grasp_frame import GraspFrame, grasp_frame
+from pregrasp_cli.phases.grasp_reach import free_approach_start
 from pregrasp_cli.phases.grasp_reach import ArmReach
 from pregrasp_cli.phases.grasp_rays import RAYS_PER_LEVEL, Ray, surface_rays
 from pregrasp_cli.quality import GraspQuality, evaluate_grasp
@@ -519,7 +520,7 @@ class GraspSampler(FingerClosing):
         if self._distance(self.hand_links, 0.05, table=True) < -constants.MAX_PENETRATION:
             sample.reason = "start pose in collision"
             return sample
-        sample.pregrasp = w.get_joints()
+        sample.pregrasp, starts = w.get_joints(), []  # starts: the approach's arm configurations
         travel = 0.0
         # a top approach ends with the grasp centre on the box centre at the latest (an edge pinch's
         # centre is at the box centre's height already)
@@ -539,6 +540,7 @@ class GraspSampler(FingerClosing):
             if q_arm is None:
                 sample.reason = "approach left the arm's reach"
                 return sample
+            starts.append(q_arm)
         sample.hand_pose = w.link_pose(w.hand.palm_link)
         self._close_fingers(grasp)
         sample.joints = w.get_joints()
@@ -560,6 +562,8 @@ class GraspSampler(FingerClosing):
             if sample.surface_gap > self.surface_tolerance:
                 sample.reason = (f"a contact is {sample.surface_gap * 1000:.1f} mm off the mesh surface "
                                  "(it touches a convex hull bridging a concavity)")
+        if sample.stable:
+            sample.pregrasp = free_approach_start(w, grasp.joints_open, sample.pregrasp, starts, sample.joints)
         return sample
 
     def surface_gap(self, contacts: list[Contact]) -> float:
