@@ -268,3 +268,37 @@ def test_contact_ends_and_the_vertical_lift_with_the_object_held(world):
     finally:
         world.remove_body(bar)
         world.remove_body(block)
+
+
+def test_a_push_start_with_no_straight_path_is_approached_from_its_standoff(world, monkeypatch):
+    """_to_push: the path straight to the push's first waypoint when RRT-Connect finds one; else a path
+    to PUSH_STANDOFF back against the press and the straight approach from there, ending at the push."""
+    import math
+
+    from pregrasp_cli.phases import trajectory as Tr
+
+    top = 0.72 + 0.06
+    pressing = palm_goal(world, (0.55, -0.30, top + 0.015), collision_free=False)  # touching the box top
+    home, slide = home_configuration(world), {"press_direction": [0.0, 0.0, -1.0]}
+    direct = Tr._to_push(world, home, pressing, slide, 0, "home", "slide", world.box, math.inf)
+    assert [s.name for s in direct] == ["home->slide"] and direct[0].success
+    real = Tr.plan_segment
+
+    def no_straight_path(w, start, goal, **kw):
+        if kw["name"] == "home->slide":
+            return Tr._failed(kw["name"], "no path within 2000 iterations", "rrt_connect", 0, time.perf_counter())
+        return real(w, start, goal, **kw)
+    monkeypatch.setattr(Tr, "plan_segment", no_straight_path)
+    segs = Tr._to_push(world, home, pressing, slide, 0, "home", "slide", world.box, math.inf)
+    assert [s.name for s in segs] == ["home->pre-slide", "pre-slide->slide"] and all(s.success for s in segs)
+    check_segment(world, segs[0])
+    check_segment(world, segs[1], ignore=(world.box,))
+    assert segs[0].waypoints[-1].as_map() == pytest.approx(segs[1].waypoints[0].as_map())
+    end = segs[1].waypoints[-1].as_map()
+    assert all(end[n] == pytest.approx(v) for n, v in pressing.as_map().items())
+    with world.saved():
+        world.set_joints(segs[1].waypoints[0], couple=False)
+        p0 = world.link_pose(world.hand.palm_link)[:3, 3]
+        world.set_joints(pressing)
+        p1 = world.link_pose(world.hand.palm_link)[:3, 3]
+    assert p0 - p1 == pytest.approx([0.0, 0.0, Tr.PUSH_STANDOFF], abs=0.006)  # straight back up the press

@@ -61,6 +61,7 @@ DENSE_RETRIES = 2  # more RRT-Connect runs (other random streams) for a segment 
 LIFT_HEIGHT = 0.10  # m
 LIFT_STEP = 0.01  # m between IK solutions of the lift
 LIFT_MAX_JUMP = 0.25  # rad: larger joint change between two lift IK solutions = a branch flip
+PUSH_STANDOFF = 0.05  # m: a push's approach starts this far back from its first waypoint (when needed)
 #: Home of the kuka iiwa when the scene gives none: the palm about 0.44 m above the table top at
 #: x = 0.54 m, y = 0, facing down; with the hand's joints at 0 (clipped to the limits, an open hand)
 #: it is collision-free on the bundled scene (tests/test_motion.py checks it).
@@ -475,8 +476,7 @@ def plan_trajectory(world, trial, slide_section: dict, grasp_section: dict, *, s
             last = JointState.from_dict(s["waypoints"][-1]["joints"], where=f"{name}.waypoints[-1].joints")
             world.set_object_pose(body, Pose.from_dict(s["object_pose_initial"]))
             resting = s["object_pose_initial"]
-            add([plan_segment(world, q, first, seed=seed, name=f"{label}->{name}", object_body=body,
-                              max_time=segment_time)], resting)
+            add(_to_push(world, q, first, s, seed, label, name, body, segment_time), resting)
             add([_slide_segment(world, s["waypoints"], name)], None)
             resting = s["object_pose_final"]
             world.set_object_pose(body, Pose.from_dict(resting))
@@ -508,6 +508,49 @@ def _to_grasp(world, start, grasp_section, grasp_q, seed, label, body, segment_t
                 return [path, approach]
     return [plan_segment(world, start, grasp_q, seed=seed, name=f"{label}->grasp", object_body=body,
                          max_time=segment_time)]
+
+
+def _to_push(world, start, first, slide: dict, seed, label, name, body, segment_time) -> list:
+    """Segments from ``start`` to a push's first waypoint ``first``: one path straight there, or, when
+    RRT-Connect finds none (a hand that must end touching the object: Table 2's bat 01 and water jug
+    14), a path to the configuration :data:`PUSH_STANDOFF` back from it against the press and the
+    straight approach from there (:func:`plan_approach`)."""
+    path = plan_segment(world, start, first, seed=seed, name=f"{label}->{name}", object_body=body,
+                        max_time=segment_time)
+    press = np.asarray(slide.get("press_direction") or (0.0, 0.0, -1.0), dtype=float)
+    if path.success or not np.linalg.norm(press) > 0:
+        return [path]
+    pre = _backed_off(world, first, -press / np.linalg.norm(press), PUSH_STANDOFF, _rng(seed, f"pre-{name}"))
+    if pre is not None:
+        approach = plan_approach(world, pre, first, seed=seed, name=f"pre-{name}->{name}", object_body=body)
+        if approach.success:
+            to_pre = plan_segment(world, start, pre, seed=seed, name=f"{label}->pre-{name}", object_body=body,
+                                  max_time=segment_time)
+            if to_pre.success:
+                return [to_pre, approach]
+    return [path]
+
+
+def _backed_off(world, q: JointState, direction: np.ndarray, distance: float, rng) -> JointState | None:
+    """The robot at ``q`` with its palm moved ``distance`` m along ``direction`` (unit, world), by arm IK
+    every ``LIFT_STEP`` (each seeded with the last, orientation kept, no jump over ``LIFT_MAX_JUMP``);
+    None when IK fails. The World's joints are put back."""
+    saved, arm, palm = world.get_joints(), list(world.arm_joint_names), world.hand.palm_link
+    try:
+        world.set_joints(q, couple=False)
+        T0 = world.link_pose(palm)
+        x = np.array(world.get_joints(arm).positions)
+        for k in range(1, int(np.ceil(distance / LIFT_STEP - 1e-9)) + 1):
+            T = T0.copy()
+            T[:3, 3] += direction * min(k * LIFT_STEP, distance)
+            ik = world.arm_ik(palm, T, seed=JointState(tuple(arm), tuple(x)), max_tries=1, rng=rng)
+            if not ik.success or np.max(np.abs(np.array(ik.joints.positions) - x)) > LIFT_MAX_JUMP:
+                return None
+            x = np.array(ik.joints.positions)
+        m = dict(q.as_map(), **dict(zip(arm, x.tolist())))
+        return JointState(tuple(m), tuple(float(v) for v in m.values()))
+    finally:
+        world.set_joints(saved, couple=False)
 
 
 def _slide_segment(world, wps: list[dict], name: str = "slide") -> dict[str, Any]:
