@@ -302,3 +302,23 @@ def test_a_push_start_with_no_straight_path_is_approached_from_its_standoff(worl
         world.set_joints(pressing)
         p1 = world.link_pose(world.hand.palm_link)[:3, 3]
     assert p0 - p1 == pytest.approx([0.0, 0.0, Tr.PUSH_STANDOFF], abs=0.006)  # straight back up the press
+
+
+def test_a_path_that_fails_the_dense_check_is_planned_again_at_the_dense_resolution(world, monkeypatch):
+    """The retry checks at DENSE_RESOLUTION: at RESOLUTION the same straight path would come back."""
+    from pregrasp_cli.phases import trajectory as Tr
+
+    a, b = palm_goal(world, (0.55, -0.30, 0.90)), palm_goal(world, (0.55, 0.20, 0.90))
+    steps, real = [], Tr.dense_check
+
+    def step(seg_waypoints):
+        q = np.array([w.positions for w in seg_waypoints])
+        return float(np.max(np.abs(np.diff(q, axis=0))))
+
+    def first_fails(w, waypoints, **kw):
+        steps.append(step(waypoints))
+        return 0 if len(steps) == 1 else real(w, waypoints, **kw)
+    monkeypatch.setattr(Tr, "dense_check", first_fails)
+    seg = Tr.plan_segment(world, a, b, seed=3, name="straight", max_time=2.0)
+    assert seg.success and len(steps) == 2
+    assert steps[0] > 2 * Tr.DENSE_RESOLUTION and steps[1] <= Tr.DENSE_RESOLUTION + 1e-9

@@ -192,7 +192,8 @@ def plan_segment(world, start: JointState, goal: JointState, *, seed: int, name:
 
     A path is kept only if it also passes :func:`dense_check` (the configurations between its
     waypoints, as ``pregrasp verify`` interpolates them); else RRT-Connect runs again on another
-    random stream, at most ``DENSE_RETRIES`` times.
+    random stream, checking (and emitting waypoints) at ``DENSE_RESOLUTION``, at most ``DENSE_RETRIES``
+    times: at ``RESOLUTION`` the straight path, valid at its own checks, came back every time.
     """
     t0 = time.perf_counter()
     for retry in range(DENSE_RETRIES + 1):
@@ -237,8 +238,10 @@ def _plan_segment(world, start: JointState, goal: JointState, *, seed: int, name
         validity.note_end(q_start)
         validity.note_end(q_goal)
         rng = _rng(seed, name if not stream else f"{name}#{stream}")
+        # a retry checks at verify's resolution: the first path passed at RESOLUTION and failed between its checks
         result = motion.plan_path(q_start, q_goal, validity, limits[:, 0], limits[:, 1], rng=rng,
-                                  max_iterations=max_iterations, max_time=max_time)
+                                  max_iterations=max_iterations, max_time=max_time,
+                                  resolution=DENSE_RESOLUTION if stream else RESOLUTION)
     finally:
         world.set_joints(saved, couple=False)
         if held_pose is not None:
