@@ -23,6 +23,8 @@ GRAVITY = (0.0, 0.0, -9.81)
 CONTACT_DISTANCE = 0.002  # m: a link closer than this touches
 CONTACT_QUERY_DISTANCE = 0.003  # m: getClosestPoints search radius for contacts
 MAX_PENETRATION = 0.002  # m: deeper than this is a collision
+#: fraction of MAX_PENETRATION an arm path may enter the table away from its ends (phases/trajectory.py)
+TABLE_MARGIN = 0.5
 #: m: an arm trajectory may end in (or start from) a configuration that penetrates the manipulated
 #: object this deep, and no deeper (phases/trajectory.py); a slide start deeper is unreachable
 CONTACT_END_TOLERANCE = 0.01

@@ -780,7 +780,10 @@ def test_an_approach_start_where_the_arm_collides_moves_along_the_approach(trial
                 free = free or (world.get_joints(), q)
         world.set_joints(back)
         assert free_approach_start(world, hand_open, free[0], [hit[1]], back) is free[0]
-        got = free_approach_start(world, hand_open, hit[0], [hit[1], free[1]], back)
-        assert got is not None and np.allclose(got.positions, free[0].positions)
+        limits = world.joint_limits(world.hand_joint_names)
+        bent = dict(zip(world.hand_joint_names, (0.5 * (limits[:, 0] + limits[:, 1])).tolist()))
+        world.set_joints(dict(hit[0].as_map(), **bent))  # the hand closed when the approach is searched
+        got = free_approach_start(world, hand_open, world.get_joints(), [hit[1], free[1]], back)
+        assert got is not None and np.allclose(got.positions, free[0].positions)  # the hand open again
         assert free_approach_start(world, hand_open, hit[0], [hit[1]], back) is None
         assert np.allclose(world.get_joints().positions, back.positions)

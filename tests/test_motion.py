@@ -322,3 +322,4 @@ def test_a_path_that_fails_the_dense_check_is_planned_again_at_the_dense_resolut
     seg = Tr.plan_segment(world, a, b, seed=3, name="straight", max_time=2.0)
     assert seg.success and len(steps) == 2
     assert steps[0] > 2 * Tr.DENSE_RESOLUTION and steps[1] <= Tr.DENSE_RESOLUTION + 1e-9
+    assert seg.to_dict()["planner"]["resolution"] == Tr.DENSE_RESOLUTION  # the record says so

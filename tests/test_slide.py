@@ -150,7 +150,8 @@ def test_a_push_the_arm_cannot_leave_is_not_performed(scene, monkeypatch):
     monkeypatch.setattr(S, "end_collision", stuck)
     sec, *_ = _run(scene)
     simulated = [t for t in sec["trials"] if t.get("simulated")]
-    assert not sec["success"] and sec["waypoints"] == [] and 1 <= len(calls) == len(simulated) <= S.MAX_SIMULATIONS
+    assert not sec["success"] and sec["waypoints"] == [] and len(calls) == len(simulated) == S.MAX_SIMULATIONS
+    assert sec["reason"].startswith("no push the arm can leave in")
     assert all(t["reason"].startswith("the arm cannot leave the push's end: its end penetrates") and not t["success"]
                for t in simulated)
     assert "its end penetrates the object by 12.5 mm" in sec["reason"]

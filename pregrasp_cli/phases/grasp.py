@@ -165,7 +165,7 @@ def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], 
                    hand_pose=matrix_to_pose(sample.hand_pose).to_dict(), joints=sample.joints.to_dict(),
                    contacts=_contact_dicts(sample), force_closure=q.force_closure,
                    epsilon=_quality_dict(q), lift_test=lift.to_dict(), sample=sample.describe())
-    if sample.pregrasp is not None:  # where the approach began: the arm planner's goal before the contact
+    if sample.pregrasp is not None:  # where the approach starts: the arm planner's goal before the contact
         section["pregrasp_joints"] = sample.pregrasp.to_dict()
     return section
 

@@ -15,6 +15,8 @@ sampler may skip the solver for it (the answer is the same, only cheaper: 1-2 us
 solver's milliseconds). :meth:`ArmReach.of_world` measures the structure by forward kinematics on a
 few seeded configurations and returns ``None`` for an arm that is not of this kind (then nothing is
 filtered).
+
+:func:`free_approach_start` picks the configuration a grasp's approach starts from for the arm planner.
 """
 
 from __future__ import annotations
@@ -140,17 +142,18 @@ def _angle(u: np.ndarray, v: np.ndarray) -> float:
     return float(np.arccos(np.clip(c, -1.0, 1.0)))
 
 
-def free_approach_start(world, joints_open, first, later, back) -> "JointState | None":
+def free_approach_start(world, joints_open, first, later, back):
     """The grasp's approach start for the arm planner: ``first`` (the start pose's arm and open hand),
     or else the first of ``later`` (the arm's configurations along the approach, with ``joints_open``)
     that passes the check of the planner's approach (``phases/trajectory.py``: nothing deeper than
     ``MAX_PENETRATION``, the table half that); None when none does. The sampler checks only the hand at
     its start pose: an arm folded onto its own wrist there (Table 2's dictionary 15: link 5 14 mm into
-    link 7) made the planner's approach fail. The robot is put back at ``back`` (a JointState)."""
+    link 7) made the planner's approach fail. ``first``, ``back`` and the result are JointStates; the robot is
+    put back at ``back``."""
     followers = {c.joint for c in world._couplings}
     names = [n for n in world.joint_names if n not in followers]
     tol = constants.MAX_PENETRATION
-    collide = world.collision_fn(names, tol=tol, body_tol={world.table: 0.5 * tol})  # TABLE_MARGIN
+    collide = world.collision_fn(names, tol=tol, body_tol={world.table: constants.TABLE_MARGIN * tol})
     try:
         for k, q in enumerate([first, *later]):
             if k:

@@ -24,8 +24,10 @@ along the approach. A sample is kept when the robot is collision-free
 (table, object and self-collision of every link pair, finger on finger included: the arm
 trajectory planner refuses such a goal) and has at least two contacts; it is
 rated by :func:`pregrasp_cli.quality.evaluate_grasp`, a link lying on the object by the extreme
-points of its contact region (:mod:`.grasp_contacts`). The arm joints where the approach began
-are kept (``GraspSample.pregrasp``) for the arm planner. Finger closing is :mod:`.grasp_closing`.
+points of its contact region (:mod:`.grasp_contacts`). A stable sample keeps where its approach
+starts for the arm planner (``GraspSample.pregrasp``: the start pose, else the approach's first
+configuration where the whole robot is free, else none; :func:`.grasp_reach.free_approach_start`).
+Finger closing is :mod:`.grasp_closing`.
 
 Refinement levels (A9, "refine the sampling resolution"): level 0 tries the two best
 (approach, closing) directions straight; level 1 adds every direction but the mirrored template
@@ -46,8 +48,7 @@ from pregrasp_cli.model import Contact, GraspType, JointState, Pose
 from pregrasp_cli.phases.grasp_closing import CONTACT_TOL, FingerClosing
 from pregrasp_cli.phases.grasp_contacts import HullSet, link_cores, link_region, region_contacts
 from pregrasp_cli.phases.grasp_frame import GraspFrame, grasp_frame
-from pregrasp_cli.phases.grasp_reach import free_approach_start
-from pregrasp_cli.phases.grasp_reach import ArmReach
+from pregrasp_cli.phases.grasp_reach import ArmReach, free_approach_start
 from pregrasp_cli.phases.grasp_rays import RAYS_PER_LEVEL, Ray, surface_rays
 from pregrasp_cli.quality import GraspQuality, evaluate_grasp
 
@@ -103,7 +104,7 @@ class GraspSample:
     approach_world: tuple[float, float, float] = (0.0, 0.0, 0.0)
     surface_gap: float = 0.0  # m: largest distance of a contact from the true mesh surface
     surface_tolerance: float = constants.SURFACE_TOLERANCE
-    pregrasp: JointState | None = None  # arm at the start pose, hand at joints_open (the approach's start)
+    pregrasp: JointState | None = None  # the approach's start, hand at joints_open (free_approach_start)
 
     @property
     def stable(self) -> bool:

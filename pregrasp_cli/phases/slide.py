@@ -284,8 +284,8 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
         reasons = sorted({t["reason"].split(": ", 1)[-1].split(" (")[0] for t in section["trials"]})
         section.update(waypoints=[], object_pose_final=pose_initial.to_dict(), in_final_region=False,
                        contact_fraction=0.0, max_joint_step=0.0, qm=start["qm"], already_in_region=False,
-                       success=False, reason=f"no verified arm path to F in {len(section['trials'])} targets "
-                                             f"({'; '.join(reasons)[:200]})")
+                       success=False, reason=f"no {'push the arm can leave' if n_simulated else 'verified arm path to F'}"
+                                             f" in {len(section['trials'])} targets ({'; '.join(reasons)[:200]})")
         return section
     rec, extra = best
     section.update(extra)

@@ -1,10 +1,12 @@
 """Arm trajectories (method.md A4 "Trajectory"): collision-free joint-space paths between phases.
 
-Segments of the ``trajectory`` section (conventions.md): home -> start of the slide, end of the
-slide -> grasp (:func:`plan_segment`, RRT-Connect + shortcutting from :mod:`pregrasp_cli.motion`)
-and grasp -> lift (:func:`plan_lift`). Every segment's consecutive waypoints differ by at most
-``RESOLUTION`` (0.05 rad) in every joint, every waypoint lies within the joint limits and was
-collision-checked by ``World.collision_fn``.
+Segments of the ``trajectory`` section (conventions.md): home -> start of the slide, end of the slide ->
+the grasp's approach start -> grasp (:func:`plan_segment`, RRT-Connect + shortcutting from
+:mod:`pregrasp_cli.motion`, then :func:`plan_approach`) and grasp -> lift (:func:`plan_lift`). When the
+segment straight to a push's start fails, the arm goes to ``PUSH_STANDOFF`` back from it against the
+press and approaches from there (``<from>->pre-<push>``, ``pre-<push>-><push>``; :func:`_to_push`).
+Every segment's consecutive waypoints differ by at most ``RESOLUTION`` (0.05 rad) in every joint, every
+waypoint lies within the joint limits and was collision-checked by ``World.collision_fn``.
 
 Joints planned: the arm joints, plus the hand joints whose values differ between start and goal
 (not the ones coupled to a planned master, which follow it). Those hand joints are sampled only
@@ -17,10 +19,11 @@ itself touches the object (within ``CONTACT_RADIUS`` rad, max-norm) the object m
 up to ``CONTACT_TOLERANCE``, so that the hand can leave or reach a contact. With ``attached`` the
 object moves with the palm link and the same allowance holds for it against the table.
 
-Every finished segment is re-checked by :func:`dense_check` at ``DENSE_RESOLUTION`` (0.01 rad), the
-way ``pregrasp verify`` interpolates and checks it: a path that passed at the planner's 0.05 rad but
-grazes deeper between its checks (two fingers, a fingertip and the table) is planned again on another
-random stream or fails, so that no plan claims a trajectory its verification rejects.
+Every finished segment is re-checked by :func:`dense_check` at ``DENSE_RESOLUTION`` (0.01 rad), the way
+``pregrasp verify`` interpolates and checks it: a path that passed at the planner's 0.05 rad but grazes
+deeper between its checks (two fingers, a fingertip and the table) is planned again on another random
+stream, checked at ``DENSE_RESOLUTION`` itself, or fails, so that no plan claims a trajectory its
+verification rejects.
 
 Lift (a choice, as the issue allows): a straight Cartesian path of the palm, vertical or, where
 the lift test had to, rising while it moves ``lift_away`` from the base axis; solved by arm IK at
@@ -55,7 +58,7 @@ from pregrasp_cli.sim import silence_stdout
 RESOLUTION = motion.RESOLUTION  # rad
 CONTACT_RADIUS = 0.15  # rad (max-norm) around an end that touches the object
 CONTACT_TOLERANCE = constants.CONTACT_END_TOLERANCE  # m of penetration of the object allowed there
-TABLE_MARGIN = 0.5  # fraction of the penetration tolerance allowed against the table away from the ends
+TABLE_MARGIN = constants.TABLE_MARGIN  # fraction of the penetration tolerance allowed against the table away from the ends
 DENSE_RESOLUTION = 0.01  # rad: a finished segment is re-checked this densely, as ``pregrasp verify`` checks it
 DENSE_RETRIES = 2  # more RRT-Connect runs (other random streams) for a segment that fails the dense check
 LIFT_HEIGHT = 0.10  # m
@@ -88,8 +91,10 @@ class TrajectorySegment:
     time : float
         s of wall time (only in ``to_dict(include_time=True)``).
     planner : str
-        ``rrt_connect`` or ``cartesian_lift``.
+        ``rrt_connect``, ``approach`` or ``cartesian_lift``.
     seed : int
+    resolution : float
+        rad: the largest joint step between the planner's checks and between waypoints.
     """
 
     name: str
@@ -103,11 +108,12 @@ class TrajectorySegment:
     time: float
     planner: str
     seed: int
+    resolution: float = RESOLUTION
 
     def to_dict(self, *, include_time: bool = False) -> dict[str, Any]:
         stats = {"algorithm": self.planner, "seed": self.seed, "iterations": self.iterations,
                  "raw_length": self.raw_length, "smoothed_length": self.smoothed_length,
-                 "collision_checks": self.collision_checks, "resolution": RESOLUTION,
+                 "collision_checks": self.collision_checks, "resolution": self.resolution,
                  "success": self.success, "reason": self.reason}
         if include_time:
             stats["time"] = self.time
@@ -239,9 +245,9 @@ def _plan_segment(world, start: JointState, goal: JointState, *, seed: int, name
         validity.note_end(q_goal)
         rng = _rng(seed, name if not stream else f"{name}#{stream}")
         # a retry checks at verify's resolution: the first path passed at RESOLUTION and failed between its checks
+        resolution = DENSE_RESOLUTION if stream else RESOLUTION
         result = motion.plan_path(q_start, q_goal, validity, limits[:, 0], limits[:, 1], rng=rng,
-                                  max_iterations=max_iterations, max_time=max_time,
-                                  resolution=DENSE_RESOLUTION if stream else RESOLUTION)
+                                  max_iterations=max_iterations, max_time=max_time, resolution=resolution)
     finally:
         world.set_joints(saved, couple=False)
         if held_pose is not None:
@@ -250,7 +256,7 @@ def _plan_segment(world, start: JointState, goal: JointState, *, seed: int, name
         return _failed(name, result.reason, "rrt_connect", seed, t0, result.checks, result.iterations)
     waypoints = _states(world, names, result.path, s_map, g_map)
     return TrajectorySegment(name, waypoints, True, "", result.iterations, result.raw_length, result.smoothed_length,
-                             result.checks, time.perf_counter() - t0, "rrt_connect", int(seed))
+                             result.checks, time.perf_counter() - t0, "rrt_connect", int(seed), resolution)
 
 
 def dense_check(world, waypoints, *, object_body: int | None = None, attached: bool = False,
@@ -515,9 +521,10 @@ def _to_grasp(world, start, grasp_section, grasp_q, seed, label, body, segment_t
 
 def _to_push(world, start, first, slide: dict, seed, label, name, body, segment_time) -> list:
     """Segments from ``start`` to a push's first waypoint ``first``: one path straight there, or, when
-    RRT-Connect finds none (a hand that must end touching the object: Table 2's bat 01 and water jug
-    14), a path to the configuration :data:`PUSH_STANDOFF` back from it against the press and the
-    straight approach from there (:func:`plan_approach`)."""
+    that segment fails (RRT-Connect found no path to a hand that must end touching the object: Table 2's
+    water jug 14), a path to the configuration :data:`PUSH_STANDOFF` back from it against the press and
+    the straight approach from there (:func:`plan_approach`); when that fails too, the straight segment's
+    failure as it was."""
     path = plan_segment(world, start, first, seed=seed, name=f"{label}->{name}", object_body=body,
                         max_time=segment_time)
     press = np.asarray(slide.get("press_direction") or (0.0, 0.0, -1.0), dtype=float)
