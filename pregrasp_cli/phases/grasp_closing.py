@@ -56,12 +56,15 @@ class FingerClosing:
         chains = {f.name: [j for j in f.joints if j not in slaves] for f in w.hand.fingers}
         frozen = {name: 0 for name in chains}  # number of frozen joints from the base
         link_of = {name: [self._links_below(j) for j in chain] for name, chain in chains.items()}
+        # the fingers move and are measured together, one distance query a step: a link's distance depends
+        # on its own pose alone, and a finger's pose on its own joints; one finger at a time when a coupling
+        # ties a finger to another finger's joints (the three-digit hand's F2 spread follows F1's)
         finger_of = {j: f.name for f in w.hand.fingers for j in f.joints}
         crossed = any(finger_of.get(c.joint) != finger_of.get(c.master) for c in w.hand.couplings)
         for k in range(1, CLOSE_STEPS + 1):
             a = k / CLOSE_STEPS
             before, targets = {}, {}
-            for name, chain in chains.items():  # every closing finger takes its step...
+            for name, chain in chains.items():  # every closing finger takes its step
                 if frozen[name] >= len(chain):
                     continue
                 free = chain[frozen[name]:]
@@ -69,36 +72,32 @@ class FingerClosing:
                 before[name] = prev
                 targets[name] = {j: q_open.get(j, prev[j]) + a * (q_closed.get(j, prev[j]) - q_open.get(j, prev[j]))
                                  for j in free}
-                if not crossed:
+            for group in ([[n] for n in targets] if crossed else [list(targets)] if targets else []):
+                for name in group:
                     w.set_joints(targets[name])
-            # ...and one distance query serves them all: a link's distance depends on its own pose alone,
-            # and a finger's pose on its own joints, unless a coupling ties it to another finger's (the
-            # three-digit hand's F2 spread follows F1's): then each moves and is measured in turn
-            moved = [n for name in targets for n in self.finger_links[name]]
-            step_dist = self._link_distances(moved, 0.05, table=True) if moved and not crossed else {}
-            for name, target in targets.items():
-                chain, prev, free = chains[name], before[name], list(target)
-                if crossed:
-                    w.set_joints(target)
-                dist = ({n: step_dist[n] for n in self.finger_links[name]} if not crossed
-                        else self._link_distances(self.finger_links[name], 0.05, table=True))
-                if min(dist.values()) < -constants.MAX_PENETRATION:
-                    # the step pushes a link into the object or the table: bisect it, then the finger stops
-                    lo, hi = 0.0, 1.0
-                    for _ in range(BISECT_STEPS):
-                        mid = 0.5 * (lo + hi)
-                        w.set_joints({j: prev[j] + mid * (target[j] - prev[j]) for j in free})
-                        if self._distance(self.finger_links[name], 0.05, table=True) < -constants.MAX_PENETRATION:
-                            hi = mid
-                        else:
-                            lo = mid
-                    w.set_joints({j: prev[j] + lo * (target[j] - prev[j]) for j in free})
-                    frozen[name] = len(chain)
-                    continue
-                for i in range(frozen[name], len(chain)):  # nothing penetrates here: freeze at a touch
-                    if min(dist[n] for n in link_of[name][i]) <= CONTACT_TOL:
-                        frozen[name] = i + 1
-                        break
+                step_dist = self._link_distances([n for name in group for n in self.finger_links[name]], 0.05,
+                                                 table=True)
+                for name in group:
+                    chain, prev, target = chains[name], before[name], targets[name]
+                    free = list(target)
+                    dist = {n: step_dist[n] for n in self.finger_links[name]}
+                    if min(dist.values()) < -constants.MAX_PENETRATION:
+                        # the step pushes a link into the object or the table: bisect it, then the finger stops
+                        lo, hi = 0.0, 1.0
+                        for _ in range(BISECT_STEPS):
+                            mid = 0.5 * (lo + hi)
+                            w.set_joints({j: prev[j] + mid * (target[j] - prev[j]) for j in free})
+                            if self._distance(self.finger_links[name], 0.05, table=True) < -constants.MAX_PENETRATION:
+                                hi = mid
+                            else:
+                                lo = mid
+                        w.set_joints({j: prev[j] + lo * (target[j] - prev[j]) for j in free})
+                        frozen[name] = len(chain)
+                        continue
+                    for i in range(frozen[name], len(chain)):  # nothing penetrates here: freeze at a touch
+                        if min(dist[n] for n in link_of[name][i]) <= CONTACT_TOL:
+                            frozen[name] = i + 1
+                            break
             # a finger stops at another finger (or the palm), never through it: one check per step
             for name in self._self_hit_fingers(before):
                 w.set_joints(before[name])

@@ -150,8 +150,7 @@ def free_approach_start(world, joints_open, first, later, back):
     its start pose: an arm folded onto its own wrist there (Table 2's dictionary 15: link 5 14 mm into
     link 7) made the planner's approach fail. ``first``, ``back`` and the result are JointStates; the robot is
     put back at ``back``."""
-    followers = {c.joint for c in world._couplings}
-    names = [n for n in world.joint_names if n not in followers]
+    names = world.driven_joint_names
     tol = constants.MAX_PENETRATION
     collide = world.collision_fn(names, tol=tol, body_tol={world.table: constants.TABLE_MARGIN * tol})
     try:

@@ -155,8 +155,7 @@ def start_collision(world, body: int, where: str = "start") -> str | None:
     would be simulated, and could even end in F, but no plan could take the arm there. ``where`` names
     the configuration in the reason (:func:`end_collision` checks a push's end with it).
     """
-    followers = {c.joint for c in world._couplings}
-    names = [*world.arm_joint_names, *(n for n in world.hand_joint_names if n not in followers)]
+    names = world.driven_joint_names
     check = world.collision_fn(names, tol=constants.MAX_PENETRATION,
                                body_tol={body: constants.CONTACT_END_TOLERANCE, world.table: constants.MAX_PENETRATION})
     if not check(np.array(world.get_joints(names).positions)):

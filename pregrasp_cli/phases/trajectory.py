@@ -226,8 +226,8 @@ def _plan_segment(world, start: JointState, goal: JointState, *, seed: int, name
     current = saved.as_map()
     s_map = _full(world, start, current, "start")
     g_map = _full(world, goal, current, "goal")
-    followers = {c.joint for c in world._couplings}
-    hand = [n for n in world.hand_joint_names if abs(s_map[n] - g_map[n]) > 1e-9 and n not in followers]
+    driven = set(world.driven_joint_names)
+    hand = [n for n in world.hand_joint_names if abs(s_map[n] - g_map[n]) > 1e-9 and n in driven]
     names = list(world.arm_joint_names) + hand
     limits = world.joint_limits(names)
     for k, n in enumerate(hand, start=len(world.arm_joint_names)):
@@ -309,8 +309,7 @@ def plan_approach(world, pregrasp: JointState, grasp: JointState, *, seed: int, 
     saved = world.get_joints()
     current = saved.as_map()
     p_map, g_map = _full(world, pregrasp, current, "pregrasp"), _full(world, grasp, current, "grasp")
-    followers = {c.joint for c in world._couplings}
-    names = [n for n in world.joint_names if n not in followers]
+    names = list(world.driven_joint_names)
     arm = set(world.arm_joint_names)
     q_pre = np.array([p_map[n] for n in names])
     q_grasp = np.array([g_map[n] for n in names])
@@ -418,17 +417,27 @@ def _lift_ik(world, link: str, T0: np.ndarray, arm: list[str], sparse: list[np.n
              step: float, height: float, rng: np.random.Generator, away=(0.0, 0.0)) -> str:
     """Append one arm solution per lift step to ``sparse``; returns a failure reason or ''. ``away``
     (2,) m is the horizontal move of the whole lift."""
+    away = np.asarray(away, dtype=float)
+    return _line_ik(world, link, T0, arm, sparse, n_steps, step, height, rng,
+                    lambda s: np.array([*(away * s / height), s]), "lift ")
+
+
+def _line_ik(world, link: str, T0: np.ndarray, arm: list[str], sparse: list[np.ndarray], n_steps: int,
+             step: float, length: float, rng: np.random.Generator, offset, what: str = "") -> str:
+    """Append one arm solution per step along a straight line of ``link`` to ``sparse``: at step k the
+    link's pose is ``T0`` moved by ``offset(s)`` (3,) m, s = min(k * step, length), each IK seeded with the
+    last answer, orientation kept; returns a failure reason (``what`` in front) or '' (also: a jump of
+    more than ``LIFT_MAX_JUMP`` rad, a branch flip)."""
     for k in range(1, n_steps + 1):
         T = T0.copy()
-        T[2, 3] += min(k * step, height)
-        T[:2, 3] += np.asarray(away, dtype=float) * min(k * step, height) / height
+        T[:3, 3] += offset(min(k * step, length))
         ik = world.arm_ik(link, T, seed=JointState(tuple(arm), tuple(sparse[-1])), max_tries=1, rng=rng)
         if not ik.success:
-            return f"lift IK failed at {min(k * step, height):.2f} m: {ik.reason}"
+            return f"{what}IK failed at {min(k * step, length):.2f} m: {ik.reason}"
         q = np.array(ik.joints.positions)
         jump = float(np.max(np.abs(q - sparse[-1])))
         if jump > LIFT_MAX_JUMP:
-            return f"lift IK jumped {jump:.3f} rad at {min(k * step, height):.2f} m"
+            return f"{what}IK jumped {jump:.3f} rad at {min(k * step, length):.2f} m"
         sparse.append(q)
     return ""
 
@@ -509,14 +518,22 @@ def _to_grasp(world, start, grasp_section, grasp_q, seed, label, body, segment_t
     pregrasp or either of those fails."""
     if grasp_section.get("pregrasp_joints"):
         pre = JointState.from_dict(grasp_section["pregrasp_joints"], where="grasp.pregrasp_joints")
-        approach = plan_approach(world, pre, grasp_q, seed=seed, object_body=body)
-        if approach.success:
-            path = plan_segment(world, start, pre, seed=seed, name=f"{label}->pregrasp", object_body=body,
-                                max_time=segment_time)
-            if path.success:
-                return [path, approach]
+        via = _via(world, start, pre, grasp_q, seed, f"{label}->pregrasp", "pregrasp->grasp", body, segment_time)
+        if via is not None:
+            return via
     return [plan_segment(world, start, grasp_q, seed=seed, name=f"{label}->grasp", object_body=body,
                          max_time=segment_time)]
+
+
+def _via(world, start, pre, goal, seed, path_name, approach_name, body, segment_time) -> list | None:
+    """[a path from ``start`` to ``pre``, the straight approach from ``pre`` to ``goal``]
+    (:func:`plan_segment`, :func:`plan_approach`; the approach first, it is the cheaper), or None
+    when either fails."""
+    approach = plan_approach(world, pre, goal, seed=seed, name=approach_name, object_body=body)
+    if not approach.success:
+        return None
+    path = plan_segment(world, start, pre, seed=seed, name=path_name, object_body=body, max_time=segment_time)
+    return [path, approach] if path.success else None
 
 
 def _to_push(world, start, first, slide: dict, seed, label, name, body, segment_time) -> list:
@@ -531,14 +548,9 @@ def _to_push(world, start, first, slide: dict, seed, label, name, body, segment_
     if path.success or not np.linalg.norm(press) > 0:
         return [path]
     pre = _backed_off(world, first, -press / np.linalg.norm(press), PUSH_STANDOFF, _rng(seed, f"pre-{name}"))
-    if pre is not None:
-        approach = plan_approach(world, pre, first, seed=seed, name=f"pre-{name}->{name}", object_body=body)
-        if approach.success:
-            to_pre = plan_segment(world, start, pre, seed=seed, name=f"{label}->pre-{name}", object_body=body,
-                                  max_time=segment_time)
-            if to_pre.success:
-                return [to_pre, approach]
-    return [path]
+    via = None if pre is None else _via(world, start, pre, first, seed, f"{label}->pre-{name}",
+                                        f"pre-{name}->{name}", body, segment_time)
+    return via or [path]
 
 
 def _backed_off(world, q: JointState, direction: np.ndarray, distance: float, rng) -> JointState | None:
@@ -548,16 +560,12 @@ def _backed_off(world, q: JointState, direction: np.ndarray, distance: float, rn
     saved, arm, palm = world.get_joints(), list(world.arm_joint_names), world.hand.palm_link
     try:
         world.set_joints(q, couple=False)
-        T0 = world.link_pose(palm)
-        x = np.array(world.get_joints(arm).positions)
-        for k in range(1, int(np.ceil(distance / LIFT_STEP - 1e-9)) + 1):
-            T = T0.copy()
-            T[:3, 3] += direction * min(k * LIFT_STEP, distance)
-            ik = world.arm_ik(palm, T, seed=JointState(tuple(arm), tuple(x)), max_tries=1, rng=rng)
-            if not ik.success or np.max(np.abs(np.array(ik.joints.positions) - x)) > LIFT_MAX_JUMP:
-                return None
-            x = np.array(ik.joints.positions)
-        m = dict(q.as_map(), **dict(zip(arm, x.tolist())))
+        sparse = [np.array(world.get_joints(arm).positions)]
+        n_steps = int(np.ceil(distance / LIFT_STEP - 1e-9))
+        if _line_ik(world, palm, world.link_pose(palm), arm, sparse, n_steps, LIFT_STEP, distance, rng,
+                    lambda s: direction * s):
+            return None
+        m = dict(q.as_map(), **dict(zip(arm, sparse[-1].tolist())))
         return JointState(tuple(m), tuple(float(v) for v in m.values()))
     finally:
         world.set_joints(saved, couple=False)

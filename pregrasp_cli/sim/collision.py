@@ -35,6 +35,13 @@ def fresh_depth(body_a: int, link_a: int, body_b: int, link_b: int, cid: int) ->
 class CollisionMixin:
     """Collision checking of robot configurations (uses the World's ``_p``, ``robot``, joints, links)."""
 
+    @property
+    def driven_joint_names(self) -> tuple[str, ...]:
+        """``joint_names`` less the joints a coupling makes follow another: the ones a check or a
+        planner sets (:meth:`collision_fn` moves the followers with them)."""
+        followers = {c.joint for c in self._couplings}
+        return tuple(n for n in self.joint_names if n not in followers)
+
     def _moving_joints_of_links(self, joint_idx: Iterable[int]) -> dict[int, frozenset[int]]:
         """Robot link -> the joints among ``joint_idx`` on its chain to the base (a link's own joint included)."""
         wanted = set(joint_idx)
