@@ -14,7 +14,7 @@ from pregrasp_cli.model import JointState
 from pregrasp_cli.phases.context import make_trial, open_world
 from pregrasp_cli.phases.grasp import direct_grasp, feasible_grasp_types, plan_types
 from pregrasp_cli.phases.grasp_lift import LIFT_HEIGHT, lift_test
-from pregrasp_cli.phases.grasp_sampling import sample_specs
+from pregrasp_cli.phases.grasp_directions import sample_specs
 from pregrasp_cli.store import TemplateStore
 
 
@@ -345,7 +345,7 @@ def test_a_diagonal_side_wrap_closes_horizontally_across_its_approach(store):
 def test_a_top_approach_starts_above_a_tall_object(store):
     """From above, the grasp centre goes GRASP_DEPTH under the top, not to the box centre: on the
     0.28 m jug the start pose, STANDOFF back from there, was inside the jug."""
-    from pregrasp_cli.phases.grasp_sampling import GRASP_DEPTH
+    from pregrasp_cli.phases.grasp_directions import GRASP_DEPTH
 
     world, s = _jug_sampler(0.55, -0.1)
     try:

@@ -13,6 +13,8 @@ from pregrasp_cli import assets, constants, hands
 from pregrasp_cli.geometry import make_transform, matrix_to_pose, pose_to_matrix, rotation_angle, transform_points
 from pregrasp_cli.model import FinalRegion, FrictionSpec, Manipulation, ManipulationConstraints
 from pregrasp_cli.phases import slide as S
+from pregrasp_cli.phases import slide_rank as R
+from pregrasp_cli.phases import slide_start as ss
 from pregrasp_cli.phases import slide_physics as sp
 from pregrasp_cli.phases import slide_region as sr
 
@@ -107,7 +109,7 @@ def _run(scene, seed=0):
     w, pw = _worlds(scene)
     with w, pw:
         b = w.add_object(mesh, mass, T0)
-        joints = S.press_configuration(w, b, T0, mesh)
+        joints = ss.press_configuration(w, b, T0, mesh)
         assert joints is not None
         m = manip([(0.3, -0.45), (0.55, -0.45), (0.55, 0.15), (0.3, 0.15)])
         sec = S.slide(w, pw, m, mesh, mass, matrix_to_pose(T0), joints, seed=seed)
@@ -188,7 +190,7 @@ def _slide_object(scene, mesh, mass, xy, m, seed=0):
     w, pw = _worlds(scene)
     with w, pw:
         b = w.add_object(mesh, mass, T0)
-        joints = S.press_configuration(w, b, T0, mesh)
+        joints = ss.press_configuration(w, b, T0, mesh)
         assert joints is not None
         return S.slide(w, pw, m, mesh, mass, matrix_to_pose(T0), joints, seed=seed), T0
 
@@ -256,15 +258,15 @@ def test_tip_ratio_tall_versus_flat_and_lying_cylinder():
     v = jug.vertices + [0.5, 0.0, 0.86]
     c = [0.5, 0.0]
     assert sr.support_reach(v, c, [1.0, 0.0]) == pytest.approx(0.065)
-    assert sr.tip_ratio(v, c, [1.0, 0.0], 0.28, 0.3) > S.TIP_RATIO
+    assert sr.tip_ratio(v, c, [1.0, 0.0], 0.28, 0.3) > R.TIP_RATIO
     tin = trimesh.creation.box([0.2, 0.2, 0.09]).vertices + [0.5, 0.0, 0.765]
-    assert sr.tip_ratio(tin, c, [0.0, 1.0], 0.09, 0.3) < S.TIP_RATIO
+    assert sr.tip_ratio(tin, c, [0.0, 1.0], 0.09, 0.3) < R.TIP_RATIO
     # a lying cylinder stands on a thin strip: rolled across its axis it tips, along it it does not
     bat = trimesh.creation.cylinder(radius=0.03, height=0.7, sections=32)
     bat.apply_transform(make_transform([0.5, 0.0, 0.75], [0.0, 0.7071068, 0.0, 0.7071068]))
     vb = np.asarray(bat.vertices)
-    assert sr.tip_ratio(vb, c, [0.0, 1.0], 0.06, 0.3) > S.TIP_RATIO
-    assert sr.tip_ratio(vb, c, [1.0, 0.0], 0.06, 0.3) < S.TIP_RATIO
+    assert sr.tip_ratio(vb, c, [0.0, 1.0], 0.06, 0.3) > R.TIP_RATIO
+    assert sr.tip_ratio(vb, c, [1.0, 0.0], 0.06, 0.3) < R.TIP_RATIO
 
 
 def test_nearest_point_of_region():
@@ -281,31 +283,31 @@ def test_rank_candidates_puts_tipping_top_press_after_and_drops_no_contact_or_de
     w, _ = _worlds(scene)
     with w:
         b = w.add_object(tall, 0.5, T0)
-        top = S.press_configuration(w, b, T0, tall)
+        top = ss.press_configuration(w, b, T0, tall)
         assert top is not None
         w.reset_simulation()
         from pregrasp_cli.phases.poses import arm_ready
 
         away = arm_ready(w)  # the ready pose touches nothing
-        order = S.rank_candidates(w, [m, m], tall, 0.5, matrix_to_pose(T0), [away, top])
+        order = R.rank_candidates(w, [m, m], tall, 0.5, matrix_to_pose(T0), [away, top])
         assert order == [1]  # the contact-free one is left out
-        assert S.candidate_ranks(w, [m], tall, 0.5, matrix_to_pose(T0), [top]) == [2]  # it would tip
+        assert R.candidate_ranks(w, [m], tall, 0.5, matrix_to_pose(T0), [top]) == [2]  # it would tip
         squat = trimesh.creation.box([0.08, 0.08, 0.05])
         T1 = make_transform([0.6, -0.3, 0.745])
         w.reset_simulation()
         b = w.add_object(squat, 0.5, T1)
-        press = S.press_configuration(w, b, T1, squat)
+        press = ss.press_configuration(w, b, T1, squat)
         assert press is not None
-        assert S.candidate_ranks(w, [m, m], squat, 0.5, matrix_to_pose(T1), [away, press]) == [3, 0]
+        assert R.candidate_ranks(w, [m, m], squat, 0.5, matrix_to_pose(T1), [away, press]) == [3, 0]
         # enough=1: ranking stops at the first rank 0; later configurations are not looked at
-        assert S.candidate_ranks(w, [m] * 3, squat, 0.5, matrix_to_pose(T1), [away, press, away], enough=1) == [3, 0]
-        assert S.rank_candidates(w, [m] * 3, squat, 0.5, matrix_to_pose(T1), [press, away, press], first=1) == [0]
+        assert R.candidate_ranks(w, [m] * 3, squat, 0.5, matrix_to_pose(T1), [away, press, away], enough=1) == [3, 0]
+        assert R.rank_candidates(w, [m] * 3, squat, 0.5, matrix_to_pose(T1), [press, away, press], first=1) == [0]
         # the arm trajectory home -> slide refuses a goal that penetrates the object deeper than
         # constants.CONTACT_END_TOLERANCE: such a start ranks with the contact-free ones
         deep = make_transform([0.6, -0.3, 0.745 + 0.02])  # the box 20 mm up into the pressing hand
         shallow = make_transform([0.6, -0.3, 0.745 + 0.004])
-        assert S.candidate_ranks(w, [m], squat, 0.5, matrix_to_pose(deep), [press]) == [3]
-        assert S.candidate_ranks(w, [m], squat, 0.5, matrix_to_pose(shallow), [press]) == [0]
+        assert R.candidate_ranks(w, [m], squat, 0.5, matrix_to_pose(deep), [press]) == [3]
+        assert R.candidate_ranks(w, [m], squat, 0.5, matrix_to_pose(shallow), [press]) == [0]
 
 
 def test_targets_keep_clear_of_the_ends_of_f_along_the_edge():
@@ -404,12 +406,12 @@ def test_ranking_stops_once_enough_configurations_have_rank_0(monkeypatch):
         seen.append(len(out))
         return out
 
-    monkeypatch.setattr(S, "candidate_ranks", fake)
-    full = S.rank_candidates(None, [], None, 0.0, None, [])
+    monkeypatch.setattr(R, "candidate_ranks", fake)
+    full = R.rank_candidates(None, [], None, 0.0, None, [])
     assert full == [1, 3, 5, 6, 0, 7, 4]  # rank 0 in the given order, then 1, then 2; rank 3 left out
-    assert S.rank_candidates(None, [], None, 0.0, None, [], first=3) == [1, 3, 5, 0, 4]
+    assert R.rank_candidates(None, [], None, 0.0, None, [], first=3) == [1, 3, 5, 0, 4]
     assert seen == [8, 6]
-    assert S.rank_candidates(None, [], None, 0.0, None, [], first=3)[:3] == full[:3]
+    assert R.rank_candidates(None, [], None, 0.0, None, [], first=3)[:3] == full[:3]
 
 
 def test_a_push_whose_start_the_arm_cannot_reach_is_refused():
@@ -421,14 +423,14 @@ def test_a_push_whose_start_the_arm_cannot_reach_is_refused():
     mesh = trimesh.creation.box([0.04, 0.04, 0.04])
     with World(scene, hand, robot_urdf=hands.robot_urdf(hand)) as w:
         body = w.add_object(mesh, 0.2, make_transform([0.6, -0.35, 0.745]))
-        assert S.start_collision(w, body) is None  # the arm at home, far from the box
+        assert ss.start_collision(w, body) is None  # the arm at home, far from the box
         palm = w.hand.palm_link
         for depth, refused in ((0.0, False), (0.03, True)):  # the palm this deep in the box
             gap = min(w.closest_points(w.robot, body, 2.0, link_a=palm), key=lambda c: c.distance)
             T = pose_to_matrix(w.object_pose(body))
             T[:3, 3] += (gap.distance + depth) * np.asarray(gap.normal)  # the box moved onto the palm
             w.set_object_pose(body, matrix_to_pose(T))
-            got = S.start_collision(w, body)
+            got = ss.start_collision(w, body)
             assert (got is not None) == refused, (depth, got)
         assert got.startswith("its start penetrates the object by") and float(got.split(" by ")[1].split()[0]) > 10.0
 
@@ -452,7 +454,7 @@ def test_a_push_whose_end_the_arm_cannot_leave_is_named():
             T = T0.copy()
             T[:3, 3] += (gap.distance + depth) * np.asarray(gap.normal)  # where the push left the box
             w.set_joints(joints)  # the World elsewhere: the check sets the end and puts this back
-            got = S.end_collision(w, body, moved, T)
+            got = ss.end_collision(w, body, moved, T)
             assert (got is not None) == refused, (depth, got)
             assert np.allclose(w.get_joints().positions, joints.positions)
             assert np.allclose(pose_to_matrix(w.object_pose(body)), T0, atol=1e-6)

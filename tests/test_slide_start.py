@@ -58,7 +58,7 @@ def _tin_on_table(scene, tin):
 
 def _edge_press(w, b, T0, mesh, back: float):
     """A press configuration moved ``back`` m towards the robot base and lowered onto the top again."""
-    joints = S.press_configuration(w, b, T0, mesh)
+    joints = ss.press_configuration(w, b, T0, mesh)
     assert joints is not None
     w.set_joints(joints)
     palm = w.hand.palm_link
@@ -66,7 +66,7 @@ def _edge_press(w, b, T0, mesh, back: float):
     u /= np.linalg.norm(u)
     T = w.link_pose(palm)
     T[:2, 3] += back * u
-    links = S.finger_links(w)
+    links = ss.finger_links(w)
     for _ in range(40):
         assert w.arm_ik(palm, T, seed=w.get_joints(w.arm_joint_names), max_tries=3, rng=0, apply=True).success
         if w.link_contacts(links, b):
@@ -110,9 +110,9 @@ def test_an_edge_press_drags_the_tin_into_the_edge_region(scene, tin):
 
 def test_a_hovering_press_is_lowered_onto_the_top(scene, tin, monkeypatch):
     with _tin_on_table(scene, tin) as (w, _, b, T0):
-        joints = S.press_configuration(w, b, T0, tin.mesh)
+        joints = ss.press_configuration(w, b, T0, tin.mesh)
         w.set_joints(joints)
-        links = S.finger_links(w)
+        links = ss.finger_links(w)
         palm = w.hand.palm_link
         T = w.link_pose(palm)
         T[2, 3] += 0.04

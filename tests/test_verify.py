@@ -56,7 +56,7 @@ def envelope(trial, phase: str) -> dict:
 def real_slide_plan(trial, pose, category: str, warm_seeds=()) -> dict:
     """A slide plan from a real phases.slide.slide (verified arm path + dynamic push) into a fixed F
     (after slides with ``warm_seeds`` on the same Worlds, as slide_plan's later candidates run)."""
-    from pregrasp_cli.phases import slide as S
+    from pregrasp_cli.phases import slide as S, slide_start as ss
 
     T0 = make_transform(pose.position)
     manip = Manipulation("m", category, "slide", ManipulationConstraints(),
@@ -64,7 +64,7 @@ def real_slide_plan(trial, pose, category: str, warm_seeds=()) -> dict:
                          ("tripod",), "test")
     with open_world(trial) as w, open_world(trial) as pw:
         body = w.add_object(trial.obj.mesh, trial.obj.mass, T0)
-        joints = S.press_configuration(w, body, T0, trial.obj.mesh)
+        joints = ss.press_configuration(w, body, T0, trial.obj.mesh)
         assert joints is not None
         for seed in warm_seeds:
             S.slide(w, pw, manip, trial.obj.mesh, trial.obj.mass, pose, joints, seed=seed)
@@ -88,7 +88,7 @@ def grasp_plan(env):
     """A grasp found by World calls (the hand lowered onto the box until fingers touch, contacts from
     closest points) + a trajectory home -> above the box -> grasp -> lift by the trajectory planner."""
     from pregrasp_cli.model import JointState
-    from pregrasp_cli.phases import slide as S
+    from pregrasp_cli.phases import slide as S, slide_start as ss
     from pregrasp_cli.phases.grasp_lift import lift_test
     from pregrasp_cli.phases.trajectory import home_configuration, plan_lift, plan_segment
     from pregrasp_cli.quality import DEFAULT_MU, evaluate_grasp
@@ -100,11 +100,11 @@ def grasp_plan(env):
         grasp = store.get("grasp_type", "power_sphere")
     with open_world(trial) as w:
         body = w.add_object(trial.obj.mesh, trial.obj.mass, pose, visual=False)
-        joints = S.press_configuration(w, body, T0, trial.obj.mesh)
+        joints = ss.press_configuration(w, body, T0, trial.obj.mesh)
         assert joints is not None
         w.set_joints(joints, couple=False)
         contacts = []
-        for link in w.link_contacts(S.finger_links(w), body, tol=0.004):
+        for link in w.link_contacts(ss.finger_links(w), body, tol=0.004):
             rows = w.closest_points(w.robot, body, 0.004, link_a=link)
             contacts.append(min(rows, key=lambda c: c.distance))
         assert len(contacts) >= 2

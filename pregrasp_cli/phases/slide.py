@@ -12,7 +12,7 @@ leave (``end_collision``) is never performed. For templates with an overhang bou
 table edge) each target gets the band for the object's extent across the edge at its final yaw. When no
 trial succeeds, the best simulated trial by Qm is the one performed and reported; its final object pose is
 where ``plan`` restarts. An object already in F needs no slide. :func:`slide_plan` first ranks the distinct
-adapted configurations kinematically (:func:`candidate_ranks`: no contact, a side push that would have to
+adapted configurations kinematically (:func:`slide_rank.candidate_ranks`: no contact, a side push that would have to
 pull, or a push that would tip the object over come last) and simulates at most :data:`MAX_CANDIDATES` of
 them; within a configuration, targets whose push would tip the object and, at an overhang edge, targets
 where the object lies along the edge (a narrow band) come last. The phase does no file IO: it gets a
@@ -26,14 +26,14 @@ from typing import Any
 
 import numpy as np
 
-from pregrasp_cli import constants
 from pregrasp_cli.errors import InputError, PregraspError
-from pregrasp_cli.geometry import make_transform, pose_to_matrix, transform_points
+from pregrasp_cli.geometry import pose_to_matrix, transform_points
 from pregrasp_cli.model import JointState, Pose
 from pregrasp_cli.phases import slide_physics as sp
 from pregrasp_cli.phases import slide_region as sr
 from pregrasp_cli.phases.region_fit import fit_memo
-from pregrasp_cli.phases.slide_start import centre_press, end_collision, lower_onto_top, start_collision
+from pregrasp_cli.phases.slide_rank import PULL_COS, PUSH_COS, TIP_RATIO, cosine, push_height, rank_candidates
+from pregrasp_cli.phases.slide_start import centre_press, end_collision, finger_links, lower_onto_top, start_collision
 
 YAW_RANGE = 0.25  # rad of hand-yaw variation per target
 YAW_RANGE_EDGE = 1.6  # rad for regions with an overhang bound: the hand turns towards the near edge to reach it
@@ -43,22 +43,9 @@ MAX_CORRECTIONS = 4  # closed-loop corrections per push when the object misses F
 CORRECT_MARGIN = sr.IN_REGION_MARGIN + 0.001  # m inside F that needs no correction (1 mm inside the accepted part)
 CORRECT_CONTACT = 0.006  # m: finger-object distance accepted when verifying a correction kinematically
 MAX_CANDIDATES = 6  # distinct adapted configurations tried by slide_plan (adapt's top_k full ones and its 2c relocations)
-PUSH_COS = 0.7  # a side push tries targets within about 45 deg of its push direction first
-PULL_COS = -0.2  # ... and none more than about 100 deg away from it
-CURL = 0.5  # rad knuckle flexion of the test press configuration
 WIDE_BAND = 0.5  # bands for an extent across the edge below this fraction of the largest come last
-TIP_RATIO = 0.8  # a push whose tipping ratio (slide_region.tip_ratio) exceeds this comes after all others
 EDGE_AIM = 0.75  # where across an overhang band a target lies (0: most overhang, 1: least)
 LIFT_SCALES = (0.8, 0.6, 0.4, 0.2, 0.0)  # finger opening steps of lift_fingers_off_table
-LF_CURL = 1.3  # rad: the little finger of the test press configuration is curled in (as in the flat templates)
-
-
-def finger_links(world) -> list[str]:
-    """Every robot link moved by a finger joint, plus the fingertip links."""
-    out: list[str] = []
-    for f in world.hand.fingers:
-        out += [world.link_name(world.robot, world.joint_index[j]) for j in f.joints] + [f.tip_link]
-    return list(dict.fromkeys(out))
 
 
 def choose_manipulation(store, category: str, preshape: str | None = None, fit=None):
@@ -220,10 +207,10 @@ def _slide(world, physics_world, manip, mesh, mass: float, pose_initial: Pose, j
     # nearest targets first (short pushes slip least); a side push moves the object along press_dir, so
     # targets within about 45 deg of it come before all others
     side = press_dir[2] > -0.5
-    cos = [_cos(t[0] - c0[:2], press_dir[:2]) if side else 1.0 for t in targets]
+    cos = [cosine(t[0] - c0[:2], press_dir[:2]) if side else 1.0 for t in targets]
     dist = [float(np.linalg.norm(t[0] - c0[:2])) for t in targets]
     # a push that would tip the object over (a tall object pressed on top, a lying cylinder rolled) comes last
-    height = _push_height(verts0, touching, side)
+    height = push_height(verts0, touching, side)
     mu_t = float(world.scene.friction.object_table)
     tips = [sr.tip_ratio(verts0, c0, t[0] - c0[:2], height, mu_t) > TIP_RATIO for t in targets]
     # a finger on a side cannot pull: a side push never tries targets behind it
@@ -398,82 +385,6 @@ def _swept(u0, u1) -> float:
     return float((np.arctan2(u1[1], u1[0]) - np.arctan2(u0[1], u0[0]) + np.pi) % (2 * np.pi) - np.pi)
 
 
-def _push_height(verts, touching: dict, side: bool) -> float:
-    """Height (m) above the object's lowest point at which the hand drags it: the top, or the side contacts'."""
-    z0 = float(np.min(verts[:, 2]))
-    if not side or not touching:
-        return float(np.max(verts[:, 2])) - z0
-    return float(np.mean([c.position[2] for c in touching.values()])) - z0
-
-
-def rank_candidates(world, manips: list, mesh, mass: float, pose_initial: Pose, joint_states: list,
-                    friction: float | None = None, first: int | None = None) -> list[int]:
-    """Indices of the contact configurations ``joint_states`` in the order to try them (:func:`candidate_ranks`).
-
-    With ``first``, only the first ``first`` indices of the order are wanted: ranking stops once that
-    many configurations have rank 0 (ties keep the given order, so no later one could come before
-    them), and the rest are left out.
-    """
-    ranks = candidate_ranks(world, manips, mesh, mass, pose_initial, joint_states, friction, enough=first)
-    order = sorted(range(len(ranks)), key=lambda i: ranks[i])
-    kept = [i for i in order if ranks[i] < 3]
-    return kept or order[:1]
-
-
-def candidate_ranks(world, manips: list, mesh, mass: float, pose_initial: Pose, joint_states: list,
-                    friction: float | None = None, enough: int | None = None) -> list[int]:
-    """Rank 0 (best) .. 3 of each contact configuration in ``joint_states`` (JointState each), in order;
-    with ``enough``, only up to the one that makes ``enough`` of rank 0 (a shorter list).
-
-    Each configuration is checked kinematically towards the nearest point of its F (from the
-    ``manips``): no finger contact is worst (rank 3, left out unless every one has it), and so is a
-    hand penetrating the object deeper than ``constants.CONTACT_END_TOLERANCE`` (adapt's "collides at
-    the start pose"): the arm trajectory home -> slide refuses that goal, so a slide from it can never
-    become a plan (the water jug's lid press, a middle finger 13 mm inside the handle's root); a side
-    push whose contacts face towards F (it would have to pull) or a push that would tip the object
-    (:func:`slide_region.tip_ratio` above :data:`TIP_RATIO`: a tall object pressed on top) is rank 2;
-    a side push more than about 45 deg off the way to F rank 1; the rest rank 0. Ties keep the given
-    (adapt's) order.
-
-    ``world`` is cleared first (:meth:`World.clear`, the robot kept: a reload costs 30 ms), not reset:
-    it is only queried here (closest points, IK), and a query depends on the bodies' poses alone.
-    """
-    world.clear()
-    T0 = pose_to_matrix(pose_initial)
-    body = world.add_object(mesh, mass, T0, friction=friction, visual=False)
-    links = finger_links(world)
-    verts = transform_points(T0, mesh.vertices)
-    c0 = transform_points(T0, np.asarray(mesh.centroid, float)[None])[0]
-    mu_t = float(world.scene.friction.object_table)
-    ranks = []
-    for manip, joints in zip(manips, joint_states):
-        if enough is not None and ranks.count(0) >= enough:
-            break
-        world.set_joints(joints)
-        touching = world.link_contacts(links, body)
-        if not touching and lower_onto_top(world, body, links) is not None:  # a hovering press (see _slide)
-            touching = world.link_contacts(links, body)
-        deepest = min((c.distance for c in world.closest_points(world.robot, body, 0.0)), default=0.0)
-        if not touching or deepest < -constants.CONTACT_END_TOLERANCE:
-            ranks.append(3)
-            continue
-        press = sp.press_direction([c.normal for c in touching.values()])
-        region = sr.final_region(manip, world.scene, verts, least=False)
-        d = sr.nearest_point(region["polygon"], c0[:2]) - c0[:2]
-        if len(region["polygon"]) < 3 or np.linalg.norm(d) < 1e-3:
-            ranks.append(0)
-            continue
-        side = press[2] > -0.5
-        cos = _cos(d, press[:2]) if side else 1.0
-        tip = sr.tip_ratio(verts, c0, d, _push_height(verts, touching, side), mu_t) > TIP_RATIO
-        ranks.append(2 if (cos < PULL_COS or tip) else 1 if cos < PUSH_COS else 0)
-    return ranks
-
-
-def _cos(u, v) -> float:
-    return float(np.dot(u, v) / max(np.linalg.norm(u) * np.linalg.norm(v), 1e-12))
-
-
 def _why(check: dict, frac: float, need: float) -> str:
     parts = []
     if check["d_region"] > 0.0:
@@ -558,43 +469,3 @@ def finish_slide_plan(out: dict[str, Any], section: dict[str, Any], seconds: flo
     out["object"]["pose_current"] = section["object_pose_final"]
     out["result"] = {"success": bool(success), "reason": reason}
     return out
-
-
-def press_configuration(world, body: int, T_world_object: np.ndarray, mesh, *, rng_seed: int = 0) -> JointState | None:
-    """A top-press contact configuration for tests and benchmarks without an adapt plan.
-
-    Fingers bent by :data:`CURL` at the knuckles, the little finger curled by :data:`LF_CURL` (other joints 0), palm down, fingers pointing away from the base, palm centre
-    over the object's top centre; the hand is lowered by 2 mm steps with verified arm IK until a
-    finger link touches the top. Returns arm + hand joints, or None when unreachable.
-    """
-    from pregrasp_cli.geometry import palm_rotation_in_hand
-
-    hand = world.hand
-    verts = transform_points(T_world_object, mesh.vertices)
-    top = float(verts[:, 2].max())
-    c = transform_points(T_world_object, np.asarray(mesh.centroid)[None])[0]
-    away = c[:2] - np.asarray(world.scene.robot.base_pose.position[:2])
-    away = away / max(np.linalg.norm(away), 1e-9)
-    R_wh = np.column_stack((np.cross([away[0], away[1], 0.0], [0.0, 0.0, -1.0]), [away[0], away[1], 0.0],
-                            [0.0, 0.0, -1.0]))
-    R = R_wh @ palm_rotation_in_hand(hand.approach_axis, hand.finger_axis)
-    bent = {n: (CURL if n.endswith("J3") and not n.startswith("rh_TH") else 0.0) for n in world.hand_joint_names}
-    bent.update({n: LF_CURL for n in ("rh_LFJ3", "rh_LFJ2", "rh_LFJ1") if n in bent})  # clear of the table
-    world.set_joints(bent)
-    from pregrasp_cli.phases.poses import arm_ready
-
-    seed = arm_ready(world)
-    world.set_joints(seed, couple=False)
-    links = finger_links(world)
-    # the finger pads' centre lies about 0.1 m along the fingers from the palm origin
-    for h in np.arange(0.08, 0.0, -0.002):
-        T = make_transform([0, 0, 0])
-        T[:3, :3] = R
-        T[:3, 3] = np.array([c[0], c[1], top + h]) - 0.10 * np.array([away[0], away[1], 0.0])
-        res = world.arm_ik(hand.palm_link, T, seed=seed, max_tries=3, rng=rng_seed, apply=True)
-        if not res.success:
-            return None
-        seed = res.joints
-        if world.link_contacts(links, body):
-            return world.get_joints()
-    return None

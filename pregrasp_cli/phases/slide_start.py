@@ -13,7 +13,9 @@ finger contact on top and no table collision; shorter shifts are tried when the 
 its top, so that such a configuration is a top drag rather than no slide at all.
 :func:`start_collision` says why the arm could not be at a push's start (the plan's arm path to
 it would refuse it), so that no such push is simulated; :func:`end_collision` why it could not leave
-a push's end, so that no such push is performed.
+a push's end, so that no such push is performed. :func:`press_configuration` is a top press
+built without an adapt plan, for tests and benchmarks; :func:`finger_links` the links a slide's fingers
+touch with.
 """
 
 from __future__ import annotations
@@ -21,13 +23,15 @@ from __future__ import annotations
 import numpy as np
 
 from pregrasp_cli import constants
-from pregrasp_cli.geometry import matrix_to_pose, transform_points
+from pregrasp_cli.geometry import make_transform, matrix_to_pose, transform_points
 from pregrasp_cli.model import JointState
 
 MIN_UP = 0.5  # contact normal z from which a contact counts as on top (as slide_physics.press_direction)
 OFF_CENTRE = 0.3  # the hand is moved when its top contacts' centre lies this share of the footprint's reach off
 SHIFT_SCALES = (1.0, 0.75, 0.5)  # shares of the full shift tried in turn
 ROUNDS = 3  # shifts at most, each from the contacts the last one left
+CURL = 0.5  # rad knuckle flexion of the test press configuration
+LF_CURL = 1.3  # rad: the little finger of the test press configuration is curled in (as in the flat templates)
 MAX_EXTRA_DEPTH = 0.001  # m: a shifted configuration may penetrate the object at most this much deeper
 RAISE = 0.03  # m: the shifted hand is lowered from this high above the adapted one ...
 RAISE_STEP = 0.002  # m: ... in steps of this until a finger touches the top
@@ -186,3 +190,51 @@ def end_collision(world, body: int, joints: JointState, T_final: np.ndarray) -> 
     finally:
         world.set_joints(saved)
         world.set_object_pose(body, pose)
+
+
+def finger_links(world) -> list[str]:
+    """Every robot link moved by a finger joint, plus the fingertip links."""
+    out: list[str] = []
+    for f in world.hand.fingers:
+        out += [world.link_name(world.robot, world.joint_index[j]) for j in f.joints] + [f.tip_link]
+    return list(dict.fromkeys(out))
+
+
+def press_configuration(world, body: int, T_world_object: np.ndarray, mesh, *, rng_seed: int = 0) -> JointState | None:
+    """A top-press contact configuration for tests and benchmarks without an adapt plan.
+
+    Fingers bent by :data:`CURL` at the knuckles, the little finger curled by :data:`LF_CURL` (other joints 0), palm down, fingers pointing away from the base, palm centre
+    over the object's top centre; the hand is lowered by 2 mm steps with verified arm IK until a
+    finger link touches the top. Returns arm + hand joints, or None when unreachable.
+    """
+    from pregrasp_cli.geometry import palm_rotation_in_hand
+
+    hand = world.hand
+    verts = transform_points(T_world_object, mesh.vertices)
+    top = float(verts[:, 2].max())
+    c = transform_points(T_world_object, np.asarray(mesh.centroid)[None])[0]
+    away = c[:2] - np.asarray(world.scene.robot.base_pose.position[:2])
+    away = away / max(np.linalg.norm(away), 1e-9)
+    R_wh = np.column_stack((np.cross([away[0], away[1], 0.0], [0.0, 0.0, -1.0]), [away[0], away[1], 0.0],
+                            [0.0, 0.0, -1.0]))
+    R = R_wh @ palm_rotation_in_hand(hand.approach_axis, hand.finger_axis)
+    bent = {n: (CURL if n.endswith("J3") and not n.startswith("rh_TH") else 0.0) for n in world.hand_joint_names}
+    bent.update({n: LF_CURL for n in ("rh_LFJ3", "rh_LFJ2", "rh_LFJ1") if n in bent})  # clear of the table
+    world.set_joints(bent)
+    from pregrasp_cli.phases.poses import arm_ready
+
+    seed = arm_ready(world)
+    world.set_joints(seed, couple=False)
+    links = finger_links(world)
+    # the finger pads' centre lies about 0.1 m along the fingers from the palm origin
+    for h in np.arange(0.08, 0.0, -0.002):
+        T = make_transform([0, 0, 0])
+        T[:3, :3] = R
+        T[:3, 3] = np.array([c[0], c[1], top + h]) - 0.10 * np.array([away[0], away[1], 0.0])
+        res = world.arm_ik(hand.palm_link, T, seed=seed, max_tries=3, rng=rng_seed, apply=True)
+        if not res.success:
+            return None
+        seed = res.joints
+        if world.link_contacts(links, body):
+            return world.get_joints()
+    return None
