@@ -339,12 +339,13 @@ def resolve_resource(value: str, base: Path) -> Path:
     return p if p.is_absolute() else (base / p).resolve()
 
 
-def check_scene(scene: Scene, file: str | Path | None = None) -> None:
-    """Semantic checks a well-typed scene must also pass; raise InputError naming the field."""
+def check_scene(scene: Scene, file: str | Path | None = None, *, where: str = "") -> None:
+    """Semantic checks a well-typed scene must also pass; raise InputError naming the field
+    (prefixed by ``where.``: the scene embedded in a plan is ``scene``)."""
 
     def need(cond: bool, field: str, message: str) -> None:
         if not cond:
-            raise InputError(message, file=file, field=field)
+            raise InputError(message, file=file, field=f"{where}.{field}" if where else field)
 
     t, pl, fr = scene.table, scene.placement, scene.friction
     for i, s in enumerate(t.size):

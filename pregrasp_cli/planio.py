@@ -8,6 +8,7 @@ half a plan and an interrupted run leaves nothing behind.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -139,6 +140,66 @@ def write_plans_stdout(plans: Iterable[dict[str, Any]]) -> None:
     sys.stdout.flush()
 
 
+#: The fields of a plan that the phases and ``verify`` read, and what each must be (JSON Schema,
+#: checked by :func:`check_fields` on every plan read): a hand-edited or damaged plan fails with the
+#: field's path in the file instead of deep inside a phase. Fields not named here are not checked.
+_NUMBER = {"type": "number"}
+_POSE = {"type": "object", "required": ["position"], "properties": {
+    "position": {"type": "array", "items": _NUMBER, "minItems": 3, "maxItems": 3},
+    "quat_xyzw": {"type": "array", "items": _NUMBER, "minItems": 4, "maxItems": 4,
+                  "not": {"const": [0, 0, 0, 0]}},
+    "frame_id": {"type": "string"}}}
+_POSITIVE = {"type": "number", "exclusiveMinimum": 0}
+FIELDS_SCHEMA = {
+    "type": "object",
+    "properties": {
+        "phase": {"enum": list(PHASES)},
+        "seed": {"type": "integer", "minimum": 0, "maximum": 2**32 - 1},
+        "object": {"type": "object", "properties": {
+            "name": {"type": "string"}, "mesh": {"type": "string"}, "mass": _POSITIVE, "friction": _POSITIVE,
+            "sha256": {"type": ["string", "null"]}, "pose_index": {"type": ["integer", "null"], "minimum": 0},
+            "pose_initial": dict(_POSE, type=["object", "null"]),  # (properties apply to objects only)
+            "pose_current": dict(_POSE, type=["object", "null"])}},
+        "environment": {"type": "object", "properties": {
+            "friction": {"type": "object", "properties": {"hand_object": _POSITIVE, "object_table": _POSITIVE}}}},
+        "robot": {"type": "object", "properties": {"hand": {"type": "string"}, "urdf": {"type": "string"}}},
+        "scene": {"type": "object"},
+        "adapt": {"type": "object", "properties": {"candidates": {"type": "array", "items": {
+            "type": "object", "properties": {"reachable": {"type": "boolean"},
+                                             "joints": {"type": ["object", "null"]}}}}}},
+        "slide": {"type": "object", "properties": {"object_pose_final": _POSE, "waypoints": {"type": "array"}}},
+        "grasp": {"type": "object"},
+        "trajectory": {"type": "object"},
+    },
+}
+
+
+def _field_path(path) -> str:
+    out = ""
+    for p in path:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out
+
+
+def check_fields(data: dict[str, Any], source: str) -> None:
+    """Refuse a plan whose fields in :data:`FIELDS_SCHEMA` have the wrong type or range (InputError
+    naming the file and the field's path, e.g. ``object.mass``)."""
+    errors = sorted(_validator().iter_errors(data), key=lambda e: (list(map(str, e.absolute_path)), e.message))
+    if errors:
+        e = errors[0]
+        message = e.message if len(e.message) <= 120 else e.message[:117] + "..."
+        if e.validator == "not":
+            message = "must not be all zeros"
+        raise InputError(message, file=source, field=_field_path(e.absolute_path) or None)
+
+
+@functools.lru_cache(maxsize=1)
+def _validator():
+    from jsonschema import Draft202012Validator  # 75 ms to import: only when a plan is read
+
+    return Draft202012Validator(FIELDS_SCHEMA)
+
+
 def check_plan(data: Any, source: str, *, phases: Iterable[str] | None = None) -> dict[str, Any]:
     """Validate the envelope, refuse newer versions, migrate older ones; return the plan."""
     if not isinstance(data, dict):
@@ -168,6 +229,7 @@ def check_plan(data: Any, source: str, *, phases: Iterable[str] | None = None) -
         raise InputError(
             f"is {data['phase']!r}, expected one of {', '.join(phases)}", file=source, field="phase"
         )
+    check_fields(data, source)
     return data
 
 
@@ -180,10 +242,21 @@ def read_plan(path: str | Path, *, phases: Iterable[str] | None = None) -> dict[
         raise InputError("no such file", file=source) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read ({exc.__class__.__name__})", file=source) from None
+    return check_plan(parse_json(text, source), source, phases=phases)
+
+
+def parse_json(text: str, source: str) -> Any:
+    """The JSON value of a plan's text; InputError naming ``source`` when it is empty, not JSON, or
+    holds NaN or Infinity (plans are written without them, ``allow_nan=False``)."""
     if not text.strip():
         raise InputError("empty input, expected a plan JSON object", file=source)
     try:
-        data = json.loads(text)
+        return json.loads(text, parse_constant=_no_constant)
     except json.JSONDecodeError as exc:
         raise InputError(f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})", file=source) from None
-    return check_plan(data, source, phases=phases)
+    except ValueError as exc:
+        raise InputError(f"not valid JSON ({exc})", file=source) from None
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a JSON number")

@@ -3,6 +3,8 @@ the file (and the field), exit 1, no traceback, no output file."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 import trimesh
@@ -82,3 +84,111 @@ def test_existing_output_is_kept_when_a_later_input_fails(tmp_path, box_mesh_fil
     before = out.read_text()
     code, _, _ = run_main(["classify", str(tmp_path / "nope.obj"), "-o", str(out)], capsys)
     assert code == 1 and out.read_text() == before  # nothing already written is lost
+
+
+def _classified(tmp_path, box_mesh_file, capsys):
+    out = tmp_path / "box.classify.json"
+    assert run_main(["classify", str(box_mesh_file), "-o", str(out)], capsys)[0] == 0
+    return json.loads(out.read_text())
+
+
+@pytest.mark.parametrize("edit, field", [
+    (lambda d: d.update(seed="abc"), "seed"),
+    (lambda d: d.update(seed=-5), "seed"),
+    (lambda d: d["object"].update(mass=-1.0), "object.mass"),
+    (lambda d: d["object"].update(pose_initial={"position": [0.5, 0.0], "quat_xyzw": [0, 0, 0, 1]}),
+     "object.pose_initial.position"),
+    (lambda d: d["object"].update(pose_initial={"position": [0.5, 0.0, 0.7], "quat_xyzw": [0, 0, 0, 0]}),
+     "object.pose_initial.quat_xyzw"),
+    (lambda d: d["scene"]["friction"].update(hand_object=-1.0), "scene.friction.hand_object"),
+    (lambda d: d["scene"]["table"].update(size=[-1.0, 1.6, 0.05]), "scene.table.size[0]"),
+    (lambda d: d.update(phase="adapt", adapt={"candidates": "x"}), "adapt.candidates"),
+])
+def test_bad_plan_fields_are_named_with_their_path(edit, field, tmp_path, box_mesh_file, tmp_env, capsys):
+    """A damaged plan fails at once with one line naming the plan file and the field's path in it
+    (not the mesh, not an internal error)."""
+    data = _classified(tmp_path, box_mesh_file, capsys)
+    edit(data)
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    command = ["slide", str(bad)] if data["phase"] == "adapt" else ["adapt", str(bad), "--pose-index", "0"]
+    code, stdout, stderr = run_main(command, capsys)
+    lines = stderr.strip().splitlines()
+    assert code == 1 and stdout == "" and len(lines) == 1, stderr
+    assert lines[0].startswith(f"Error: {bad}: {field}:") and "internal error" not in lines[0], stderr
+
+
+def test_nan_in_a_plan_is_refused(tmp_path, box_mesh_file, tmp_env, capsys):
+    text = json.dumps(_classified(tmp_path, box_mesh_file, capsys)).replace('"mass": 0.2', '"mass": NaN')
+    bad = tmp_path / "nan.json"
+    bad.write_text(text)
+    code, _, stderr = run_main(["adapt", str(bad), "--pose-index", "0"], capsys)
+    assert code == 1 and stderr.startswith(f"Error: {bad}: not valid JSON (NaN") and "Traceback" not in stderr
+
+
+@pytest.mark.parametrize("command", [
+    ["classify", "{mesh}", "-o", "{file}/out.json"],
+    ["plan", "{mesh}", "--workers", "1", "-o", "{file}/sub"],
+    ["bench", "--objects", "{mesh}", "--poses", "1", "-o", "{file}/sub"],
+])
+def test_output_behind_a_file_is_a_usage_error_before_any_work(command, tmp_path, box_mesh_file, tmp_env, capsys):
+    keep = tmp_path / "keep.json"
+    keep.write_text("PRECIOUS")
+    args = [a.format(mesh=box_mesh_file, file=keep) for a in command]
+    code, stdout, stderr = run_main(args, capsys)
+    assert code == 2 and stdout == "" and f"{keep} is a file, not a folder" in stderr and "'-o'" in stderr
+    assert keep.read_text() == "PRECIOUS"
+
+
+@pytest.mark.parametrize("option", [["--trial-timeout", "-5"], ["--trial-timeout", "nan"], ["--sim-budget", "-1"],
+                                    ["--direct-time-cap", "0"], ["--single-class-cap", "-1"], ["--poses", "0"]])
+def test_bench_option_out_of_range_is_a_usage_error(option, tmp_path, box_mesh_file, tmp_env, capsys):
+    code, stdout, stderr = run_main(["bench", "--objects", str(box_mesh_file), "-o", str(tmp_path / "b"), *option],
+                                    capsys)
+    assert code == 2 and stdout == "" and option[0] in stderr
+    assert not (tmp_path / "b").exists()
+
+
+def test_phase_output_to_a_folder_names_the_file_by_object_and_pose(tmp_path):
+    from pregrasp_cli.cli.base import plan_target
+
+    plan = {"object": {"name": "box", "pose_index": 3}}
+    (tmp_path / "d").mkdir()
+    assert plan_target(tmp_path / "d", plan, "adapt") == str(tmp_path / "d" / "box-03.adapt.json")
+    assert plan_target(f"{tmp_path}/new/", {"object": {"name": "box"}}, "grasp") == str(tmp_path / "new" / "box.grasp.json")
+    assert plan_target(tmp_path / "p.json", plan, "slide") == str(tmp_path / "p.json")
+    assert plan_target("-", plan, "slide") == "-"
+
+
+def test_slide_without_a_feasible_push_exits_3(tmp_path, box_mesh_file, tmp_env, capsys, monkeypatch):
+    """slide, like adapt and grasp, exits 3 when it ran correctly and found no push into F."""
+    from pregrasp_cli.phases import slide
+
+    data = _classified(tmp_path, box_mesh_file, capsys)
+    data.update(phase="adapt", adapt={"candidates": []})
+    adapted = tmp_path / "box.adapt.json"
+    adapted.write_text(json.dumps(data))
+
+    def no_push(plan, world, physics_world, store, *, source="plan"):
+        out = dict(plan, phase="slide", slide={"contact_fraction": 0.0, "trials": []})
+        out["result"] = {"success": False, "reason": "no push reaches F"}
+        return out
+    monkeypatch.setattr(slide, "slide_plan", no_push)
+    out = tmp_path / "box.slide.json"
+    code, stdout, stderr = run_main(["slide", str(adapted), "-o", str(out)], capsys)
+    assert code == 3 and stderr.strip().splitlines()[-1] == f"Error: {out}: no push reaches F"
+    assert json.loads(out.read_text())["result"]["success"] is False  # the failed plan is written, as adapt's
+
+
+def test_verify_fails_a_folder_with_an_unreadable_plan(tmp_path, box_mesh_file, tmp_env, capsys):
+    folder = tmp_path / "plans"
+    folder.mkdir()
+    (folder / "a.json").write_text(json.dumps(_classified(tmp_path, box_mesh_file, capsys)))
+    (folder / "b.json").write_text('{"schema": "pregrasp.plan", "seed"')
+    (folder / "c.json").write_text("")
+    code, stdout, stderr = run_main(["verify", str(folder)], capsys)
+    report = json.loads(stdout)
+    assert code == 1 and not report["passed"] and report["counts"]["plans"] == 3
+    failed = {r["plan"]: r["checks"][0]["detail"] for r in report["plans"] if not r["passed"]}
+    assert str(folder / "b.json") in failed and str(folder / "c.json") in failed
+    assert all(d.startswith("not valid JSON") for d in failed.values())

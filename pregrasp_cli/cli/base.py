@@ -6,6 +6,7 @@ The ``cli`` package is the only place that imports click and the only one that p
 from __future__ import annotations
 
 import json
+import math
 
 import click
 
@@ -30,6 +31,51 @@ def cli(debug: bool, quiet: bool) -> None:
     set_quiet(quiet)
 
 
+class Number(click.FloatRange):
+    """A finite number in a range (click's FloatRange lets NaN through its bounds)."""
+
+    name = "number"
+
+    def convert(self, value, param, ctx):
+        rv = super().convert(value, param, ctx)
+        if not math.isfinite(rv):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return rv
+
+
 def emit_json(data) -> None:
     """Write one JSON document to stdout (data only)."""
     click.echo(json.dumps(data, sort_keys=True, indent=2, allow_nan=False))
+
+
+def _blocking_file(path) -> str | None:
+    """The first folder on the way to ``path`` that exists as a file (so nothing can be written there)."""
+    from pathlib import Path
+
+    for parent in reversed(Path(path).parents):
+        if parent.exists() and not parent.is_dir():
+            return str(parent)
+    return None
+
+
+def checked_output(ctx, param, value):
+    """Callback of every ``-o``: refuse, before any work is done, an output that a file stands in the
+    way of (``-o notes.txt/plan.json``): a usage error naming the option."""
+    if value is not None and str(value) != "-" and (blocker := _blocking_file(value)):
+        raise click.BadParameter(f"{blocker} is a file, not a folder", ctx=ctx, param=param)
+    return value
+
+
+def plan_target(output, plan: dict, phase: str) -> str:
+    """Where a phase command writes its one plan: ``-``, the file ``output``, or, for an existing
+    folder (or a path ending in ``/``), ``<object>[-<pose index>].<phase>.json`` in it (conventions.md:
+    "a folder, one file per object and pose")."""
+    import os
+
+    out = str(output)
+    if out == "-" or not (os.path.isdir(out) or out.endswith(("/", "\\"))):
+        return out
+    obj = plan.get("object") or {}
+    index = obj.get("pose_index")
+    stem = str(obj.get("name") or "object") + ("" if index is None else f"-{int(index):02d}")
+    return os.path.join(out, f"{stem}.{phase}.json")

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from pregrasp_cli.cli.base import cli, emit_json
+from pregrasp_cli.cli.base import Number, checked_output, cli, emit_json
 from pregrasp_cli.console import get_console
 from pregrasp_cli.constants import MAX_MANIPULATIONS, MAX_PRESHAPES, MAX_RESTARTS, MAX_TARGETS, SIM_BUDGET
 
@@ -106,7 +106,7 @@ def _config(sim_budget, max_targets, max_manipulations, max_preshapes, max_resta
 
 
 _sim_budget_option = click.option(
-    "--sim-budget", type=float, default=SIM_BUDGET, show_default=True,
+    "--sim-budget", type=Number(min=0), default=SIM_BUDGET, show_default=True,
     help="Simulated seconds of physics per trial (every push and lift, 240 steps each) after which no new fallback "
          "attempt starts. Counted in steps, so a plan does not depend on the machine's speed or load (0: none).")
 
@@ -116,9 +116,9 @@ def _config_options(f):
                      help="Restarts from where the best slide by Qm left the object, when a slide misses F.")(f)
     f = click.option("--max-preshapes", type=int, default=MAX_PRESHAPES, show_default=True,
                      help="Adapted preshapes tried, best first (fallback 3).")(f)
-    f = click.option("--max-manipulations", type=int, default=MAX_MANIPULATIONS, show_default=True,
+    f = click.option("--max-manipulations", type=click.IntRange(min=1), default=MAX_MANIPULATIONS, show_default=True,
                      help="Manipulations of M_t tried per preshape (fallback 2).")(f)
-    f = click.option("--max-targets", type=int, default=MAX_TARGETS, show_default=True,
+    f = click.option("--max-targets", type=click.IntRange(min=1), default=MAX_TARGETS, show_default=True,
                      help="Slides per preshape and manipulation: the first and 'another target in F' (fallback 1).")(f)
     return f
 
@@ -130,19 +130,19 @@ def _config_options(f):
 
 @cli.command("plan")
 @click.argument("paths", nargs=-1, type=click.Path(path_type=Path))
-@click.option("-o", "--output", default="outputs", show_default=True,
+@click.option("-o", "--output", callback=checked_output, default="outputs", show_default=True,
               help="Folder for one <object>-<pose>.json plan per object and pose (and summary.json), or - for "
                    "JSON Lines on stdout.")
 @click.option("--scene", "scene_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Scene YAML (default: the bundled table scene).")
 @click.option("--hand", default=None, help="Hand name or spec path (default: the scene's hand).")
-@click.option("--poses", type=int, default=1, show_default=True,
+@click.option("--poses", type=click.IntRange(min=1), default=1, show_default=True,
               help="Poses per object: the first N of the scene's seeded reachable placements (the experiment uses "
                    "18; the default is 1 so that the default run stays short: use `pregrasp bench` for the tables).")
 @click.option("--seed", type=click.IntRange(0, 2**32 - 1), default=0, show_default=True, help="Seed of the whole run.")
 @_workers_option
 @click.option("--resume", is_flag=True, help="Skip trials whose plan file in the output folder is complete.")
-@click.option("--trial-timeout", type=float, default=PLAN_TRIAL_TIMEOUT, show_default=True,
+@click.option("--trial-timeout", type=Number(min=0), default=PLAN_TRIAL_TIMEOUT, show_default=True,
               help="Wall-clock seconds after which a trial is stopped and recorded as failed (0: none): a guard against "
                    "hangs; --sim-budget is what bounds a trial's work.")
 @_sim_budget_option
@@ -228,10 +228,11 @@ def _print_summary(summary, title: str) -> None:
 @click.option("--experiment", type=click.Choice([*EXPERIMENTS, "all"]), default="table2", show_default=True,
               help="table2: pre-grasp vs direct grasp; single-class: all examples in one class (Table 4); "
                    "misclassified: O0<->O1, O2<->O3 forced (Table 5).")
-@click.option("--poses", type=int, default=18, show_default=True, help="Reachable poses per object.")
+@click.option("--poses", type=click.IntRange(min=1), default=18, show_default=True, help="Reachable poses per object.")
 @click.option("--seed", type=click.IntRange(0, 2**32 - 1), default=0, show_default=True)
 @_workers_option
-@click.option("-o", "--output", "output", type=click.Path(file_okay=False, path_type=Path), default="bench",
+@click.option("-o", "--output", "output", callback=checked_output, type=click.Path(file_okay=False, path_type=Path),
+              default="bench",
               show_default=True, help="Folder for the plans (<experiment>/<method>/<object>-<pose>.json) and tables.")
 @click.option("--objects", "objects_paths", type=click.Path(exists=True, path_type=Path), multiple=True,
               help="Test objects, a mesh or a folder; repeatable (default: the 8 bundled ones).")
@@ -241,13 +242,14 @@ def _print_summary(summary, title: str) -> None:
 @click.option("--scene", "scene_path", type=click.Path(dir_okay=False, path_type=Path), default=None)
 @click.option("--hand", default=None)
 @click.option("--resume", is_flag=True, help="Skip trials whose plan file is complete.")
-@click.option("--trial-timeout", type=float, default=BENCH_TRIAL_TIMEOUT, show_default=True,
+@click.option("--trial-timeout", type=Number(min=0), default=BENCH_TRIAL_TIMEOUT, show_default=True,
               help="Seconds per trial before it is stopped and recorded as failed (single-class: at least its cap).")
 @_sim_budget_option
-@click.option("--single-class-cap", type=float, default=SINGLE_CLASS_CAP, show_default=True,
+@click.option("--single-class-cap", type=Number(min=0, min_open=True), default=SINGLE_CLASS_CAP,
+              show_default=True,
               help="Work budget of a single-class trial in simulated seconds, as --sim-budget (the paper caps a trial at "
                    "15 min of wall-clock; here 900 simulated s take about 5 min).")
-@click.option("--direct-time-cap", type=float, default=20.0, show_default=True,
+@click.option("--direct-time-cap", type=Number(min=0, min_open=True), default=20.0, show_default=True,
               help="Seconds per grasp type of the direct baseline (the paper: 20 s).")
 @_config_options
 @click.option("--db", "db_path", type=click.Path(dir_okay=False, path_type=Path), default=None)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from pregrasp_cli.cli.base import cli
+from pregrasp_cli.cli.base import checked_output, cli
 from pregrasp_cli.console import error_console, get_console
 
 
@@ -17,7 +17,7 @@ from pregrasp_cli.console import error_console, get_console
 
 @cli.command("render")
 @click.argument("path", metavar="PLAN.json|DIR", type=click.Path(path_type=Path))
-@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("-o", "--output", callback=checked_output, type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="out.png (keyframe strip) or out.gif (animation); for a folder, the contact sheet (PNG). "
                    "Default: PLAN.png beside the plan, DIR/contact_sheet.png for a folder.")
 @click.option("--size", default="320x240", show_default=True,

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from pregrasp_cli.cli.base import cli
+from pregrasp_cli.cli.base import Number, checked_output, cli, plan_target
 from pregrasp_cli.console import get_console
 
 
@@ -17,7 +17,7 @@ from pregrasp_cli.console import get_console
 
 @cli.command("classify")
 @click.argument("paths", nargs=-1, required=True, type=click.Path(path_type=Path))
-@click.option("-o", "--output", default="-", show_default=True,
+@click.option("-o", "--output", callback=checked_output, default="-", show_default=True,
               help="A file (one object), a folder (one <object>.classify.json per object) or - for stdout "
                    "(JSON Lines when there are several objects).")
 @click.option("--scene", "scene_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
@@ -89,12 +89,15 @@ def classify_cmd(paths, output, scene_path, hand, seed, force_category, mass, db
 @click.option("--scene", "scene_path", type=click.Path(dir_okay=False), default=None,
               help="Scene YAML replacing the plan's scene.")
 @click.option("--pose", default=None, help="Initial object pose x,y,yaw (m, m, rad) on the table.")
-@click.option("--pose-index", type=int, default=None, help="Take the K-th seeded reachable placement of the scene.")
-@click.option("--top-k", type=int, default=4, show_default=True, help="Candidates adapted fully after the ranking.")
-@click.option("--qp-threshold", type=float, default=0.6, show_default=True,
+@click.option("--pose-index", type=click.IntRange(min=0), default=None,
+              help="Take the K-th seeded reachable placement of the scene.")
+@click.option("--top-k", type=click.IntRange(min=1), default=4, show_default=True,
+              help="Candidates adapted fully after the ranking.")
+@click.option("--qp-threshold", type=Number(0, 1), default=0.6, show_default=True,
               help="Pass mark as a fraction of the maximum Qp.")
 @click.option("--db", "db_path", type=click.Path(dir_okay=False), default=None, help="Template database file.")
-@click.option("-o", "--output", default="-", show_default=True, help="Output plan file, or - for stdout.")
+@click.option("-o", "--output", callback=checked_output, default="-", show_default=True,
+              help="Output plan file, a folder (<object>-<pose>.<phase>.json in it) or - for stdout.")
 def adapt_command(plan_path, scene_path, pose, pose_index, top_k, qp_threshold, db_path, output) -> None:
     """Starting poses, finger adaptation and Qp for a classified object (writes phase `adapt`)."""
     from pregrasp_cli.errors import NoFeasiblePlan
@@ -110,6 +113,7 @@ def adapt_command(plan_path, scene_path, pose, pose_index, top_k, qp_threshold, 
     plan = read_plan(plan_path, phases=("classify", "adapt", "plan"))
     with TemplateStore.open(db_path) as store:
         out = adapt_plan(plan, source, store, scene_path=scene_path, pose=pose, pose_index=pose_index, config=config)
+    output = plan_target(output, out, "adapt")
     write_plan(out, output)
     n = out["adapt"]["counts"]
     get_console().print(f"adapt: {n['candidates']} candidates, {n['reachable']} reachable, {n['adapted']} adapted, "
@@ -125,7 +129,8 @@ def adapt_command(plan_path, scene_path, pose, pose_index, top_k, qp_threshold, 
 
 @cli.command("slide")
 @click.argument("plan_path", metavar="ADAPT.json|-", type=click.Path(path_type=Path, allow_dash=True))
-@click.option("-o", "--output", default="-", show_default=True, help="Output plan file, or - for stdout.")
+@click.option("-o", "--output", callback=checked_output, default="-", show_default=True,
+              help="Output plan file, a folder (<object>-<pose>.<phase>.json in it) or - for stdout.")
 @click.option("--db", "db_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Template database file (default: $PREGRASP_DB, else created from the shipped templates).")
 def slide_cmd(plan_path, output, db_path) -> None:
@@ -140,10 +145,15 @@ def slide_cmd(plan_path, output, db_path) -> None:
     trial = trial_from_plan(plan, source)
     with TemplateStore.open(db_path) as store, open_world(trial) as world, open_world(trial) as physics:
         out = slide_plan(plan, world, physics, store, source=source)
+    output = plan_target(output, out, "slide")
     planio.write_plan(out, output)
     s = out["slide"]
     get_console().print(f"slide: {out['result']['reason']} (contact {s['contact_fraction']:.0%}, "
                         f"{len(s['trials'])} targets)", markup=False)
+    if not out["result"]["success"]:
+        from pregrasp_cli.errors import NoFeasiblePlan
+
+        raise NoFeasiblePlan(out["result"]["reason"], file=None if output == "-" else output)
 
 
 # --------------------------------------------------------------------------------------------
@@ -156,6 +166,7 @@ def _finish_grasp(out, output, summary: str) -> None:
     from pregrasp_cli.errors import NoFeasiblePlan
     from pregrasp_cli.planio import write_plan
 
+    output = plan_target(output, out, "grasp")
     write_plan(out, output)
     get_console().print(f"{summary}; {out['timings']['grasp']:.2f} s")
     if not out["result"]["success"]:
@@ -178,14 +189,15 @@ def _mesh_grasp_plan(mesh_path, scene_path, seed):
 @click.option("--direct", is_flag=True,
               help="Context-free baseline (method.md A9): every grasp type in seeded random order at --pose.")
 @click.option("--pose", default=None, help="With --direct: object pose x,y,yaw (m, m, rad) on the table.")
-@click.option("--time-cap", type=float, default=20.0, show_default=True,
+@click.option("--time-cap", type=Number(min=0, min_open=True), default=20.0, show_default=True,
               help="With --direct: seconds per grasp type.")
 @click.option("--seed", type=click.IntRange(0, 2**32 - 1), default=None,
               help="Seed (default: the plan's seed, 0 for a mesh).")
 @click.option("--scene", "scene_path", type=click.Path(dir_okay=False), default=None,
               help="With --direct and a mesh: scene YAML (default: the bundled table scene).")
 @click.option("--db", "db_path", type=click.Path(dir_okay=False), default=None, help="Template database file.")
-@click.option("-o", "--output", default="-", show_default=True, help="Output plan file, or - for stdout.")
+@click.option("-o", "--output", callback=checked_output, default="-", show_default=True,
+              help="Output plan file, a folder (<object>-<pose>.<phase>.json in it) or - for stdout.")
 @click.option("--hand", "hand_name", default=None, help="Hand for --strategy (three-digit).")
 @click.option("--strategy", default=None,
               help="Wren-Fisher strategy (e.g. precision-proximal) planned with --hand at the slide's final pose "

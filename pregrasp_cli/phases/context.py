@@ -192,6 +192,7 @@ def trial_from_plan(plan: dict[str, Any], source: str) -> Trial:
     """Rebuild the Trial of a plan from the plan alone (mesh file checked against its sha256)."""
     try:
         scene = Scene.from_dict(plan["scene"], file=source, where="scene")
+        assets.check_scene(scene, source, where="scene")
         obj_section = plan["object"]
         mesh_path = obj_section["mesh"]
         robot = plan["robot"]

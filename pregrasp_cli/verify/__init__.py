@@ -56,7 +56,7 @@ import numpy as np
 from pregrasp_cli import constants
 from pregrasp_cli.errors import PregraspError
 from pregrasp_cli.model import Pose, Scene
-from pregrasp_cli.planio import PHASES, check_plan, sha256_file
+from pregrasp_cli.planio import PHASES, check_plan, parse_json, sha256_file
 from pregrasp_cli.verify.base import CHECKS, FAIL, PASS, SKIPPED, Check, _Ctx, _fail, _skip, _world
 from pregrasp_cli.verify.replay import (
     check_grasp_contacts, check_grasp_epsilon, check_grasp_lift, check_slide_region, check_slide_replay,
@@ -243,15 +243,25 @@ def _report(source: str, plan: dict, checks: list[Check], strict: bool, t0: floa
 
 def plan_files(folder: str | Path) -> list[Path]:
     """``*.json`` files in ``folder`` (sorted) whose top-level ``schema`` is a pregrasp plan."""
-    out = []
+    return scan_folder(folder)[0]
+
+
+def scan_folder(folder: str | Path) -> tuple[list[Path], list[tuple[Path, str]]]:
+    """The plan files of ``folder`` (as :func:`plan_files`) and the ``*.json`` files that could not be
+    read as JSON at all, each with why (a truncated or empty plan is one of these, not a non-plan)."""
+    plans, broken = [], []
     for p in sorted(Path(folder).glob("*.json")):
         try:
             data = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        except (OSError, UnicodeDecodeError) as exc:
+            broken.append((p, f"cannot read ({exc.__class__.__name__})"))
+            continue
+        except json.JSONDecodeError as exc:
+            broken.append((p, f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"))
             continue
         if isinstance(data, dict) and data.get("schema") == constants.PLAN_SCHEMA:
-            out.append(p)
-    return out
+            plans.append(p)
+    return plans, broken
 
 
 def verify_path(path: str | Path, *, store=None, strict: bool = False) -> dict[str, Any]:
@@ -265,9 +275,15 @@ def verify_path(path: str | Path, *, store=None, strict: bool = False) -> dict[s
     p = Path(path)
     if str(path) != "-" and p.is_dir():
         t0 = time.perf_counter()
-        reports = [verify_path(f, store=store, strict=strict) for f in plan_files(p)]
-        if not reports:
+        plans, broken = scan_folder(p)
+        if not plans and not broken:
             raise InputError("no pregrasp plan (*.json) in the folder", file=str(p))
+        reports = [verify_path(f, store=store, strict=strict) for f in plans]
+        t_broken = time.perf_counter()
+        for f, why in broken:  # a plan file that cannot be read fails, it is not left out
+            checks = [_fail("envelope", why)] + [_skip(n, "the envelope is unreadable") for n in CHECKS[1:]]
+            reports.append(_report(str(f), {}, checks, strict, t_broken))
+        reports.sort(key=lambda r: r["plan"])
         ok = sum(r["passed"] for r in reports)
         return {"folder": str(p), "passed": ok == len(reports), "plans": reports,
                 "counts": {"plans": len(reports), "passed": ok, "failed": len(reports) - ok},
@@ -281,11 +297,7 @@ def verify_path(path: str | Path, *, store=None, strict: bool = False) -> dict[s
         raise InputError("no such file", file=source) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read ({exc.__class__.__name__})", file=source) from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})", file=source) from None
-    return verify_plan(data, source, store=store, strict=strict)
+    return verify_plan(parse_json(text, source), source, store=store, strict=strict)
 
 
-__all__ = ["CHECKS", "Check", "plan_files", "verify_path", "verify_plan"]
+__all__ = ["CHECKS", "Check", "plan_files", "scan_folder", "verify_path", "verify_plan"]
