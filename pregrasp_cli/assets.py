@@ -190,6 +190,9 @@ def _read_mesh(path: Path) -> trimesh.Trimesh:
     try:
         with _quiet_trimesh():
             mesh = trimesh.load(str(path), force="mesh", process=False)
+    except ImportError:  # trimesh reached for an optional decoder: the bytes are no mesh it knows
+        raise InputError(f"not a readable {path.suffix.lower()} mesh (trimesh does not recognise its contents)",
+                         file=path) from None
     except Exception as exc:  # trimesh raises many types for corrupt files
         raise InputError(f"trimesh cannot read this mesh ({exc.__class__.__name__}: {str(exc)[:120]})",
                          file=path) from None

@@ -323,8 +323,9 @@ def train(
 ) -> Classifier:
     """Train a :class:`Classifier` on examples whose ``features`` are filled in."""
     if not examples:
-        raise TemplateError("the template database holds no example objects to train the classifier on",
-                            file=database, field="example_object")
+        raise TemplateError("the template database holds no example objects to train the classifier on (a new "
+                            f"--db file starts empty: `pregrasp templates --db FILE import {constants.BUNDLED_TEMPLATES}`"
+                            " fills it with the shipped templates)", file=database, field="example_object")
     t0 = time.perf_counter()
     examples = sorted(examples, key=lambda e: (e.category, e.name))
     classes = tuple(sorted({e.category for e in examples}))

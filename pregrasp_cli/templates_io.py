@@ -215,9 +215,13 @@ def iter_entry_files(paths: Iterable[str | Path]) -> list[Path]:
     for raw in paths:
         path = Path(raw)
         if path.is_dir():
-            for sub in path.rglob("*"):
-                if sub.is_file() and sub.suffix in YAML_SUFFIXES and not sub.name.startswith("."):
-                    found.setdefault(sub.resolve(), sub)
+            subs = [sub for sub in path.rglob("*")
+                    if sub.is_file() and sub.suffix in YAML_SUFFIXES and not sub.name.startswith(".")]
+            if not subs:
+                raise TemplateError(f"folder holds no template entries ({', '.join(YAML_SUFFIXES)} files)",
+                                    file=str(path))
+            for sub in subs:
+                found.setdefault(sub.resolve(), sub)
         elif path.is_file():
             found.setdefault(path.resolve(), path)
         else:

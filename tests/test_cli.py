@@ -55,5 +55,5 @@ def test_unknown_hand_is_a_one_line_error_without_traceback():
     out = run("hands", "show", "no-such-hand")
     assert out.returncode == 1 and out.stdout == ""
     lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("Error: no-such-hand")
+    assert len(lines) == 1 and lines[0].startswith("Error: hand: no bundled hand or hand spec file named 'no-such-hand'")
     assert "Traceback" not in out.stderr

@@ -192,3 +192,56 @@ def test_verify_fails_a_folder_with_an_unreadable_plan(tmp_path, box_mesh_file, 
     failed = {r["plan"]: r["checks"][0]["detail"] for r in report["plans"] if not r["passed"]}
     assert str(folder / "b.json") in failed and str(folder / "c.json") in failed
     assert all(d.startswith("not valid JSON") for d in failed.values())
+
+
+def test_unknown_hand_names_option_or_scene_field(tmp_path, box_mesh_file, tmp_env, capsys):
+    code, _, stderr = run_main(["classify", str(box_mesh_file), "--hand", "no-such-hand"], capsys)
+    assert code == 1 and stderr.startswith("Error: --hand: no bundled hand or hand spec file named 'no-such-hand'")
+    data = yaml.safe_load(constants.DEFAULT_SCENE.read_text())
+    data["robot"]["hand"] = "no-such-hand"
+    scene = tmp_path / "scene.yaml"
+    scene.write_text(yaml.safe_dump(data))
+    code, _, stderr = run_main(["classify", str(box_mesh_file), "--scene", str(scene)], capsys)
+    assert code == 1 and stderr.startswith(f"Error: {scene}: robot.hand: no bundled hand"), stderr
+    plan = tmp_path / "box.classify.json"
+    plan.write_text(json.dumps(_classified(tmp_path, box_mesh_file, capsys)))
+    code, _, stderr = run_main(["adapt", str(plan), "--pose-index", "0", "--scene", str(scene)], capsys)
+    assert code == 1 and stderr.startswith(f"Error: {scene}: robot.hand: no bundled hand"), stderr
+
+
+def test_pose_off_the_table_is_an_input_error(tmp_path, box_mesh_file, tmp_env, capsys):
+    plan = tmp_path / "box.classify.json"
+    plan.write_text(json.dumps(_classified(tmp_path, box_mesh_file, capsys)))
+    keep = tmp_path / "keep.json"
+    keep.write_text("PRECIOUS")
+    code, _, stderr = run_main(["adapt", str(plan), "--pose", "10,10,0", "-o", str(keep)], capsys)
+    assert code == 1 and stderr.startswith("Error: --pose: (10, 10) is not on the table top"), stderr
+    code, _, stderr = run_main(["grasp", str(box_mesh_file), "--direct", "--pose", "10,10,0", "-o", str(keep)], capsys)
+    assert code == 1 and stderr.startswith("Error: --pose: (10, 10) is not on the table top"), stderr
+    assert keep.read_text() == "PRECIOUS"
+
+
+def test_grasp_hand_without_strategy_is_a_usage_error(tmp_path, box_mesh_file, tmp_env, capsys):
+    code, _, stderr = run_main(["grasp", str(tmp_path / "x.json"), "--hand", "three-digit"], capsys)
+    assert code == 2 and "--hand needs --strategy" in stderr
+
+
+def test_templates_import_of_a_folder_without_entries(tmp_path, tmp_env, capsys):
+    (tmp_path / "empty").mkdir()
+    code, stdout, stderr = run_main(["templates", "import", str(tmp_path / "empty")], capsys)
+    assert code == 1 and stdout == "" and stderr.startswith(f"Error: {tmp_path / 'empty'}: folder holds no template")
+
+
+def test_an_empty_db_file_says_how_to_fill_it(tmp_path, box_mesh_file, tmp_env, capsys):
+    db = tmp_path / "sub" / "mine.sqlite"
+    code, stdout, stderr = run_main(["classify", str(box_mesh_file), "--db", str(db)], capsys)
+    assert code == 1 and stdout == "" and len(stderr.strip().splitlines()) == 1
+    assert stderr.startswith(f"Error: {db}: example_object:") and "templates --db FILE import" in stderr
+
+
+def test_random_bytes_in_a_mesh_file_name_the_file_not_a_module(tmp_path, tmp_env, capsys):
+    junk = tmp_path / "junk.stl"
+    junk.write_bytes(bytes(range(256)) * 8)
+    (tmp_path / "junk.yaml").write_text("mass: 0.2\n")
+    code, _, stderr = run_main(["classify", str(junk)], capsys)
+    assert code == 1 and stderr.startswith(f"Error: {junk}:") and "Module" not in stderr, stderr

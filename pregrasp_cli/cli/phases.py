@@ -208,11 +208,13 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
     from pregrasp_cli import assets
     from pregrasp_cli.phases.context import open_world, trial_from_plan
     from pregrasp_cli.phases.grasp import direct_plan, grasp_plan
-    from pregrasp_cli.phases.poses import parse_pose
+    from pregrasp_cli.phases.poses import check_on_table, parse_pose
     from pregrasp_cli.planio import read_plan
     from pregrasp_cli.store import TemplateStore
 
     source = "<stdin>" if plan_path == "-" else plan_path
+    if hand_name is not None and strategy is None:
+        raise click.UsageError("--hand needs --strategy (without it, the grasp is planned with the plan's hand)")
     if strategy is not None:
         from pregrasp_cli import hands
         from pregrasp_cli.model import Pose
@@ -225,7 +227,9 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
             if pose is None:
                 raise click.UsageError("--strategy on a mesh needs --pose x,y,yaw")
             trial, plan = _mesh_grasp_plan(plan_path, scene_path, seed)
-            object_pose = assets.object_pose_on_table(trial.obj, trial.scene, *parse_pose(pose))
+            x, y, yaw = parse_pose(pose)
+            check_on_table(trial.scene, x, y)
+            object_pose = assets.object_pose_on_table(trial.obj, trial.scene, x, y, yaw)
         else:
             plan = read_plan(plan_path, phases=("slide", "grasp", "plan"))
             trial = trial_from_plan(plan, source)
@@ -251,6 +255,7 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
         else:
             plan = read_plan(plan_path)
             trial = trial_from_plan(plan, source)
+        check_on_table(trial.scene, x, y)
         object_pose = assets.object_pose_on_table(trial.obj, trial.scene, x, y, yaw)
         plan["object"]["pose_initial"] = object_pose.to_dict()
         with TemplateStore.open(db_path) as store, open_world(trial) as world:

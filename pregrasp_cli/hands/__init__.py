@@ -95,9 +95,8 @@ def load_hand(name_or_path: str | Path) -> HandSpec:
     """
     path = hand_spec_path(name_or_path)
     if not path.is_file():
-        raise HandError(
-            f"no such hand spec file (bundled hands: {', '.join(list_hands())})", file=str(name_or_path)
-        )
+        raise HandError(f"no bundled hand or hand spec file named {str(name_or_path)!r} (bundled hands: "
+                        f"{', '.join(list_hands())})", field="hand")
     try:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as exc:

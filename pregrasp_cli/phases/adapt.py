@@ -46,7 +46,6 @@ by the candidate, so the output does not depend on what ran before.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 import zlib
 from dataclasses import dataclass, field
@@ -60,7 +59,7 @@ from pregrasp_cli.geometry import (canonical_frame, make_transform, matrix_to_po
                                    pose_to_matrix, start_poses_world)
 from pregrasp_cli.model import JointState, Manipulation, Preshape
 from pregrasp_cli.phases import adapt_fingers as af
-from pregrasp_cli.phases.context import Trial, envelope_sections, open_world, trial_from_plan
+from pregrasp_cli.phases.context import Trial, envelope_sections, make_trial, open_world, trial_from_plan
 from pregrasp_cli.phases.poses import arm_ready, parse_pose, select_pose
 from pregrasp_cli.planio import advance
 from pregrasp_cli.qp import QpWeights, qp, region_size
@@ -464,7 +463,8 @@ def adapt_plan(plan: dict[str, Any], source: str, store, *, world=None, scene_pa
     ``step_timings``, if given, receives the wall time per step of :func:`run_adapt` (not in the plan).
 
     ``world`` is reused when given (it must match the trial's scene and hand), else one is opened
-    and closed here. ``scene_path`` replaces the plan's scene; ``pose`` / ``pose_index`` its pose.
+    and closed here. ``scene_path`` replaces the plan's scene (and with it the robot); ``pose`` /
+    ``pose_index`` its pose.
     """
     start = time.perf_counter()
     if isinstance(pose, str):
@@ -474,9 +474,9 @@ def adapt_plan(plan: dict[str, Any], source: str, store, *, world=None, scene_pa
         raise InputError("missing: run classify first (need classify.category)", file=source, field="classify.category")
     category = section["category"]
     trial = trial_from_plan(plan, source)
-    if scene_path is not None:
-        scene = assets.load_scene(scene_path)
-        trial = dataclasses.replace(trial, scene=scene, scene_path=str(scene_path))
+    if scene_path is not None:  # the scene's robot (arm and hand) with it: one robot in the plan
+        trial = make_trial(trial.obj, assets.load_scene(scene_path), scene_path=scene_path, seed=trial.seed,
+                           pose=trial.pose_initial, pose_index=trial.pose_index)
     own = world is None
     world = open_world(trial) if own else world
     try:

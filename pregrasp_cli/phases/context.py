@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from pregrasp_cli import assets, hands
-from pregrasp_cli.errors import InputError
+from pregrasp_cli.errors import HandError, InputError
 from pregrasp_cli.model import HandSpec, Pose, Scene
 from pregrasp_cli.planio import input_ref, sha256_file
 
@@ -117,7 +117,12 @@ def make_trial(
 ) -> Trial:
     """A Trial for ``obj`` on ``scene``; ``hand`` overrides the scene's hand (a name or a spec path)."""
     hand_ref = hand or scene.robot.hand
-    spec = cached_hand(hand_ref)
+    try:
+        spec = cached_hand(hand_ref)
+    except HandError as exc:
+        if exc.field == "hand" and exc.file is None:  # an unknown name: say where it came from
+            exc.field, exc.file = ("--hand", None) if hand else ("robot.hand", scene_path and str(scene_path))
+        raise
     urdf = cached_robot_urdf(spec, scene.robot.arm)
     return Trial(
         scene=scene,
@@ -206,15 +211,21 @@ def trial_from_plan(plan: dict[str, Any], source: str) -> Trial:
             field="object.sha256",
         )
     pose = obj_section.get("pose_initial")
-    return make_trial(
-        obj,
-        scene,
-        scene_path=(plan.get("inputs", {}).get("scene") or {}).get("path"),
-        hand=robot.get("hand_ref") or robot.get("hand"),
-        seed=int(plan.get("seed", 0)),
-        pose=None if pose is None else Pose.from_dict(pose, file=source, where="object.pose_initial"),
-        pose_index=obj_section.get("pose_index"),
-    )
+    pose = None if pose is None else Pose.from_dict(pose, file=source, where="object.pose_initial")
+    try:
+        return make_trial(
+            obj,
+            scene,
+            scene_path=(plan.get("inputs", {}).get("scene") or {}).get("path"),
+            hand=robot.get("hand_ref") or robot.get("hand"),
+            seed=int(plan.get("seed", 0)),
+            pose=pose,
+            pose_index=obj_section.get("pose_index"),
+        )
+    except HandError as exc:
+        if exc.field == "--hand":  # the plan's own hand
+            exc.field, exc.file = "robot.hand", source
+        raise
 
 
 def open_world(trial: Trial):

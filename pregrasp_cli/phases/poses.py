@@ -49,6 +49,16 @@ def parse_pose(text: str, field: str = "--pose") -> tuple[float, float, float]:
     return values  # type: ignore[return-value]
 
 
+def check_on_table(scene, x: float, y: float, field: str = "--pose") -> None:
+    """InputError naming ``field`` when (x, y) (m, world) is not over the scene's table top."""
+    t = scene.table
+    lo = [t.center[i] - t.size[i] / 2 for i in (0, 1)]
+    hi = [t.center[i] + t.size[i] / 2 for i in (0, 1)]
+    if not (lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1]):
+        raise InputError(f"({x:g}, {y:g}) is not on the table top (x {lo[0]:g} .. {hi[0]:g}, "
+                         f"y {lo[1]:g} .. {hi[1]:g} m)", field=field)
+
+
 def arm_ready(world) -> JointState:
     """:data:`ARM_READY` for the world's arm (clipped to its limits; zeros for an arm of another size)."""
     names = world.arm_joint_names
@@ -109,6 +119,7 @@ def select_pose(trial: Trial, world, *, pose: str | tuple[float, float, float] |
         raise InputError("give --pose or --pose-index, not both", field="--pose")
     if pose is not None:
         x, y, yaw = parse_pose(pose) if isinstance(pose, str) else tuple(float(v) for v in pose)
+        check_on_table(trial.scene, x, y)
         return trial.with_pose(assets.object_pose_on_table(trial.obj, trial.scene, x, y, yaw), None)
     if pose_index is None:
         if trial.pose_initial is not None:
