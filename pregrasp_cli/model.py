@@ -274,6 +274,10 @@ class PreshapeConstraints(Record):
     collision_free_arm: bool = True
     max_contact_force: float = 10.0  # N: sliding must need well below the fingers' maximum
 
+    def __post_init__(self) -> None:
+        _check(self.min_finger_contacts >= 1, "min_finger_contacts", f"must be >= 1, got {self.min_finger_contacts}")
+        _check(self.max_contact_force > 0, "max_contact_force", f"must be > 0, got {self.max_contact_force}")
+
 
 @dataclass(frozen=True)
 class Preshape(Record):

@@ -304,7 +304,39 @@ def validate_paths(paths: Iterable[str | Path], known: Iterable[Entry] = ()) -> 
     merged = {e.key: e for e in known}
     merged.update({e.key: e for e in entries})
     check_references(merged.values())
+    check_hands(entries)
     return entries
+
+
+def check_hands(entries: Iterable[Entry]) -> None:
+    """Every entry's ``hand`` is a bundled hand or a hand spec file (as given, or beside the entry's
+    file), and its joint configurations (``joints``, ``joints_open``, ``joints_closed``) name joints
+    of that hand within their URDF limits. Raises TemplateError naming the file, entry and field."""
+    from pregrasp_cli import hands
+    from pregrasp_cli.errors import HandError
+
+    limits: dict[str, dict[str, tuple[float, float]]] = {}
+    for entry in entries:
+        hand = getattr(entry.record, "hand", None)
+        if not isinstance(hand, str):
+            continue
+        if hand not in limits:
+            beside = Path(entry.source).parent / hand if entry.source else None
+            ref = str(beside) if beside is not None and beside.is_file() else hand
+            try:
+                limits[hand] = hands.joint_limits(hands.load_hand(ref))
+            except HandError as exc:
+                raise TemplateError(exc.message, file=entry.source, field=f"{entry.label}: hand") from None
+        for field in ("joints", "joints_open", "joints_closed"):
+            state = getattr(entry.record, field, None)
+            for i, (name, q) in enumerate(zip(getattr(state, "names", ()), getattr(state, "positions", ()))):
+                where = f"{entry.label}: {field}"
+                if name not in limits[hand]:
+                    raise TemplateError(f"{name!r} is not a joint of hand {hand!r}", file=entry.source, field=where)
+                lo, hi = limits[hand][name]
+                if not lo - 1e-6 <= q <= hi + 1e-6:
+                    raise TemplateError(f"{name} = {q:g} rad lies outside the hand's limits [{lo:g}, {hi:g}]",
+                                        file=entry.source, field=where)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -88,3 +88,28 @@ def test_import_bad_file_exit_1_and_usage_error_exit_2(env, tmp_path):
     assert code == 2
     result = CliRunner().invoke(cli, ["templates", "--help"])
     assert result.exit_code == 0 and "validate" in result.output
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ("hand: five-finger", "hand: no-such-hand",
+     "preshape card_three_finger_press: hand: no bundled hand or hand spec file named 'no-such-hand'"),
+    ("min_finger_contacts: 3", "min_finger_contacts: -3",
+     "preshape card_three_finger_press: constraints.min_finger_contacts: must be >= 1, got -3"),
+    ("names: [rh_WRJ2,", "names: [rh_XXJ2,", "preshape card_three_finger_press: joints: 'rh_XXJ2' is not a joint"),
+])
+def test_validate_checks_the_hand_and_ranges(old, new, message, env, tmp_path):
+    text = (TEMPLATES / "flat/card_three_finger_press.yaml").read_text()
+    assert old in text
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace(old, new, 1))
+    code, out, err = run("templates", "validate", str(bad))
+    assert code == 1 and out == "" and err.startswith(f"Error: {bad}: {message}"), err
+
+
+def test_validate_refuses_a_joint_outside_its_limits(env, tmp_path):
+    data = yaml.safe_load((TEMPLATES / "flat/card_three_finger_press.yaml").read_text())
+    data["joints"]["positions"][data["joints"]["names"].index("rh_WRJ2")] = 99.0
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(data))
+    code, out, err = run("templates", "validate", str(bad))
+    assert code == 1 and "rh_WRJ2 = 99 rad lies outside the hand's limits" in err, err
