@@ -245,3 +245,10 @@ def test_random_bytes_in_a_mesh_file_name_the_file_not_a_module(tmp_path, tmp_en
     (tmp_path / "junk.yaml").write_text("mass: 0.2\n")
     code, _, stderr = run_main(["classify", str(junk)], capsys)
     assert code == 1 and stderr.startswith(f"Error: {junk}:") and "Module" not in stderr, stderr
+
+
+def test_a_sidecar_label_outside_the_database_is_refused(tmp_path, write_object, tmp_env, capsys):
+    path = write_object(trimesh.creation.box((0.1, 0.06, 0.04)), "odd", {"mass": 0.2, "category": "banana"})
+    code, stdout, stderr = run_main(["classify", str(path)], capsys)
+    assert code == 1 and stdout == ""
+    assert stderr.startswith(f"Error: {path.with_suffix('.yaml')}: category: 'banana' is not a category"), stderr

@@ -101,7 +101,18 @@ def classify(
 
 
 def classify_plan(trial: Trial, classifier: Classifier, *, force_category: str | None = None) -> dict[str, Any]:
-    """The ``classify`` plan of one trial: envelope + ``classify`` section + timing + result."""
+    """The ``classify`` plan of one trial: envelope + ``classify`` section + timing + result.
+
+    The sidecar's ``category`` (the ground-truth label that evaluation counts the trial under) must
+    be a category of the classifier's database: any other label could never be right.
+    """
+    label = trial.obj.spec.category
+    if label is not None and label not in classifier.categories:
+        from pregrasp_cli.assets import sidecar_path
+
+        raise InputError(f"{label!r} is not a category of the template database (known: "
+                         f"{', '.join(classifier.categories)})", file=sidecar_path(trial.obj.spec.mesh),
+                         field="category")
     plan = new_trial_plan(trial, "classify", inputs={
         "templates": {"path": classifier.database, "examples_hash": classifier.examples_hash}})
     t0 = time.perf_counter()
