@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import math
 import os
 import sys
 import tempfile
@@ -251,11 +252,18 @@ def parse_json(text: str, source: str) -> Any:
     if not text.strip():
         raise InputError("empty input, expected a plan JSON object", file=source)
     try:
-        return json.loads(text, parse_constant=_no_constant)
+        return json.loads(text, parse_constant=_no_constant, parse_float=_finite_float)
     except json.JSONDecodeError as exc:
         raise InputError(f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})", file=source) from None
     except ValueError as exc:
         raise InputError(f"not valid JSON ({exc})", file=source) from None
+
+
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):  # 1e999: JSON's grammar allows it, its value is no number
+        raise ValueError(f"{text} is not a finite number")
+    return value
 
 
 def _no_constant(name: str):

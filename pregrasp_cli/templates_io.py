@@ -309,9 +309,11 @@ def validate_paths(paths: Iterable[str | Path], known: Iterable[Entry] = ()) -> 
 
 
 def check_hands(entries: Iterable[Entry]) -> None:
-    """Every entry's ``hand`` is a bundled hand or a hand spec file (as given, or beside the entry's
-    file), and its joint configurations (``joints``, ``joints_open``, ``joints_closed``) name joints
-    of that hand within their URDF limits. Raises TemplateError naming the file, entry and field."""
+    """The joint configurations (``joints``, ``joints_open``, ``joints_closed``) of every entry whose
+    ``hand`` is a bundled hand or a hand spec file (as given, or beside the entry's file) name joints
+    of that hand within their URDF limits. Any other ``hand`` is taken for a user hand's name (the
+    planner matches templates to a hand by its spec's name) and left unchecked. Raises TemplateError
+    naming the file, entry and field."""
     from pregrasp_cli import hands
     from pregrasp_cli.errors import HandError
 
@@ -320,20 +322,22 @@ def check_hands(entries: Iterable[Entry]) -> None:
         hand = getattr(entry.record, "hand", None)
         if not isinstance(hand, str):
             continue
-        if hand not in limits:
-            beside = Path(entry.source).parent / hand if entry.source else None
-            ref = str(beside) if beside is not None and beside.is_file() else hand
+        beside = Path(entry.source).parent / hand if entry.source else None
+        ref = str(beside) if beside is not None and beside.is_file() else hand
+        if ref not in hands.list_hands() and not Path(ref).is_file():
+            continue  # a user hand's name
+        if ref not in limits:
             try:
-                limits[hand] = hands.joint_limits(hands.load_hand(ref))
+                limits[ref] = hands.joint_limits(hands.load_hand(ref))
             except HandError as exc:
                 raise TemplateError(exc.message, file=entry.source, field=f"{entry.label}: hand") from None
         for field in ("joints", "joints_open", "joints_closed"):
             state = getattr(entry.record, field, None)
             for i, (name, q) in enumerate(zip(getattr(state, "names", ()), getattr(state, "positions", ()))):
                 where = f"{entry.label}: {field}"
-                if name not in limits[hand]:
+                if name not in limits[ref]:
                     raise TemplateError(f"{name!r} is not a joint of hand {hand!r}", file=entry.source, field=where)
-                lo, hi = limits[hand][name]
+                lo, hi = limits[ref][name]
                 if not lo - 1e-6 <= q <= hi + 1e-6:
                     raise TemplateError(f"{name} = {q:g} rad lies outside the hand's limits [{lo:g}, {hi:g}]",
                                         file=entry.source, field=where)

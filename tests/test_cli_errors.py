@@ -191,7 +191,8 @@ def test_verify_fails_a_folder_with_an_unreadable_plan(tmp_path, box_mesh_file, 
     assert code == 1 and not report["passed"] and report["counts"]["plans"] == 3
     failed = {r["plan"]: r["checks"][0]["detail"] for r in report["plans"] if not r["passed"]}
     assert str(folder / "b.json") in failed and str(folder / "c.json") in failed
-    assert all(d.startswith("not valid JSON") for d in failed.values())
+    assert failed[str(folder / "b.json")].startswith("not valid JSON")
+    assert failed[str(folder / "c.json")].startswith("empty input")
 
 
 def test_unknown_hand_names_option_or_scene_field(tmp_path, box_mesh_file, tmp_env, capsys):
@@ -252,3 +253,39 @@ def test_a_sidecar_label_outside_the_database_is_refused(tmp_path, write_object,
     code, stdout, stderr = run_main(["classify", str(path)], capsys)
     assert code == 1 and stdout == ""
     assert stderr.startswith(f"Error: {path.with_suffix('.yaml')}: category: 'banana' is not a category"), stderr
+
+
+def test_verify_reports_a_nan_plan_in_a_folder(tmp_path, box_mesh_file, tmp_env, capsys):
+    folder = tmp_path / "plans"
+    folder.mkdir()
+    text = json.dumps(_classified(tmp_path, box_mesh_file, capsys))
+    (folder / "a.json").write_text(text)
+    (folder / "b.json").write_text(text.replace('"mass": 0.2', '"mass": NaN'))
+    (folder / "c.json").write_text(text.replace('"mass": 0.2', '"mass": 1e999'))
+    code, stdout, _ = run_main(["verify", str(folder)], capsys)
+    report = json.loads(stdout)
+    assert code == 1 and report["counts"] == {"plans": 3, "passed": 1, "failed": 2}
+
+
+def test_output_folder_of_an_existing_file_is_refused_before_any_work(tmp_path, box_mesh_file, tmp_env, capsys):
+    keep = tmp_path / "keep.json"
+    keep.write_text("PRECIOUS")
+    code, _, stderr = run_main(["classify", str(box_mesh_file), "-o", f"{keep}/"], capsys)
+    assert code == 2 and f"{keep} is a file, not a folder" in stderr and keep.read_text() == "PRECIOUS"
+
+
+def test_adapt_scene_keeps_a_hand_chosen_at_classify(tmp_path, box_mesh_file, tmp_env, capsys):
+    plan = tmp_path / "box.classify.json"
+    assert run_main(["classify", str(box_mesh_file), "--hand", "three-digit", "-o", str(plan)], capsys)[0] == 0
+    out = tmp_path / "box.adapt.json"
+    run_main(["adapt", str(plan), "--pose-index", "0", "--scene", str(constants.DEFAULT_SCENE), "-o", str(out)],
+             capsys)
+    assert json.loads(out.read_text())["robot"]["hand"] == "three-digit"
+
+
+def test_plan_checks_every_label_before_any_trial(tmp_path, write_object, box_mesh_file, tmp_env, capsys):
+    odd = write_object(trimesh.creation.box((0.1, 0.06, 0.04)), "zz_odd", {"mass": 0.2, "category": "banana"})
+    out = tmp_path / "out"
+    code, _, stderr = run_main(["plan", str(box_mesh_file.parent), "--workers", "1", "-o", str(out)], capsys)
+    assert code == 1 and stderr.startswith(f"Error: {odd.with_suffix('.yaml')}: category:"), stderr
+    assert not out.exists()  # refused before the box's trial ran

@@ -91,8 +91,6 @@ def test_import_bad_file_exit_1_and_usage_error_exit_2(env, tmp_path):
 
 
 @pytest.mark.parametrize("old, new, message", [
-    ("hand: five-finger", "hand: no-such-hand",
-     "preshape card_three_finger_press: hand: no bundled hand or hand spec file named 'no-such-hand'"),
     ("min_finger_contacts: 3", "min_finger_contacts: -3",
      "preshape card_three_finger_press: constraints.min_finger_contacts: must be >= 1, got -3"),
     ("names: [rh_WRJ2,", "names: [rh_XXJ2,", "preshape card_three_finger_press: joints: 'rh_XXJ2' is not a joint"),
@@ -113,3 +111,12 @@ def test_validate_refuses_a_joint_outside_its_limits(env, tmp_path):
     bad.write_text(yaml.safe_dump(data))
     code, out, err = run("templates", "validate", str(bad))
     assert code == 1 and "rh_WRJ2 = 99 rad lies outside the hand's limits" in err, err
+
+
+def test_validate_leaves_a_user_hand_by_name_alone(env, tmp_path):
+    """A template for a user hand names it by its spec's name, which only the planner can resolve."""
+    bad = tmp_path / "mine.yaml"
+    bad.write_text((TEMPLATES / "flat/card_three_finger_press.yaml").read_text()
+                   .replace("hand: five-finger", "hand: my-hand", 1))
+    code, out, err = run("templates", "validate", str(bad))
+    assert code == 0, err

@@ -52,7 +52,8 @@ def _blocking_file(path) -> str | None:
     """The first folder on the way to ``path`` that exists as a file (so nothing can be written there)."""
     from pathlib import Path
 
-    for parent in reversed(Path(path).parents):
+    as_folder = str(path).endswith(("/", "\\"))  # "notes.json/" names a folder, which Path() drops
+    for parent in [*reversed(Path(path).parents), *([Path(path)] if as_folder else [])]:
         if parent.exists() and not parent.is_dir():
             return str(parent)
     return None

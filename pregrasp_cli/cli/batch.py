@@ -163,7 +163,7 @@ def plan_cmd(paths, output, scene_path, hand, poses, seed, workers, resume, tria
     from pregrasp_cli import assets, constants, planio
     from pregrasp_cli.classifier import load_classifier
     from pregrasp_cli.errors import NoFeasiblePlan
-    from pregrasp_cli.phases.classify import check_category
+    from pregrasp_cli.phases.classify import check_category, check_label
     from pregrasp_cli.phases.plan import PlanSettings, jobs_for, summarise
     from pregrasp_cli.store import TemplateStore
 
@@ -172,6 +172,8 @@ def plan_cmd(paths, output, scene_path, hand, poses, seed, workers, resume, tria
     objects = assets.discover_objects(paths or [constants.BUNDLED_OBJECTS], mass=mass)
     with TemplateStore.open(db_path) as store:
         model = load_classifier(store, seed)  # trains (and caches) once before the workers start
+    for obj in objects:
+        check_label(model, obj)
     if force_category is not None:
         check_category(model, force_category)
     out = str(output)
@@ -266,6 +268,7 @@ def bench_cmd(experiment, poses, seed, workers, output, objects_paths, methods_c
 
     from pregrasp_cli import assets, constants, planio
     from pregrasp_cli.classifier import load_classifier
+    from pregrasp_cli.phases.classify import check_label
     from pregrasp_cli.phases.plan import PlanSettings, experiment_table, jobs_for, table_csv
     from pregrasp_cli.store import TemplateStore
 
@@ -273,7 +276,9 @@ def bench_cmd(experiment, poses, seed, workers, output, objects_paths, methods_c
     scene = assets.load_scene(scene_file)
     objects = assets.discover_objects(list(objects_paths) or [constants.BUNDLED_OBJECTS])
     with TemplateStore.open(db_path) as store:
-        load_classifier(store, seed)
+        model = load_classifier(store, seed)
+    for obj in objects:
+        check_label(model, obj)
     timeout = trial_timeout if trial_timeout and trial_timeout > 0 else None
     base = _config(sim_budget or None, max_targets, max_manipulations, max_preshapes, max_restarts,
                    direct_time_cap=direct_time_cap)

@@ -257,7 +257,7 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
             trial = trial_from_plan(plan, source)
         check_on_table(trial.scene, x, y)
         object_pose = assets.object_pose_on_table(trial.obj, trial.scene, x, y, yaw)
-        plan["object"]["pose_initial"] = object_pose.to_dict()
+        plan["object"].update(pose_initial=object_pose.to_dict(), pose_index=None)  # --pose: no placement
         with TemplateStore.open(db_path) as store, open_world(trial) as world:
             out = direct_plan(plan, world, store, trial, object_pose,
                               seed=int(plan.get("seed", 0) if seed is None else seed), time_cap=time_cap)

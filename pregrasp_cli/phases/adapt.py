@@ -463,8 +463,8 @@ def adapt_plan(plan: dict[str, Any], source: str, store, *, world=None, scene_pa
     ``step_timings``, if given, receives the wall time per step of :func:`run_adapt` (not in the plan).
 
     ``world`` is reused when given (it must match the trial's scene and hand), else one is opened
-    and closed here. ``scene_path`` replaces the plan's scene (and with it the robot); ``pose`` /
-    ``pose_index`` its pose.
+    and closed here. ``scene_path`` replaces the plan's scene (with its arm, and its hand unless the
+    plan's hand was chosen apart from its scene); ``pose`` / ``pose_index`` its pose.
     """
     start = time.perf_counter()
     if isinstance(pose, str):
@@ -474,9 +474,10 @@ def adapt_plan(plan: dict[str, Any], source: str, store, *, world=None, scene_pa
         raise InputError("missing: run classify first (need classify.category)", file=source, field="classify.category")
     category = section["category"]
     trial = trial_from_plan(plan, source)
-    if scene_path is not None:  # the scene's robot (arm and hand) with it: one robot in the plan
-        trial = make_trial(trial.obj, assets.load_scene(scene_path), scene_path=scene_path, seed=trial.seed,
-                           pose=trial.pose_initial, pose_index=trial.pose_index)
+    if scene_path is not None:  # the scene's arm, and its hand unless the plan's was chosen (--hand)
+        chosen = trial.hand_ref if trial.hand_ref != trial.scene.robot.hand else None
+        trial = make_trial(trial.obj, assets.load_scene(scene_path), scene_path=scene_path, hand=chosen,
+                           seed=trial.seed, pose=trial.pose_initial, pose_index=trial.pose_index)
     own = world is None
     world = open_world(trial) if own else world
     try:

@@ -69,6 +69,17 @@ def check_category(classifier: Classifier, name: str) -> str:
     return name
 
 
+def check_label(classifier: Classifier, obj: LoadedObject) -> None:
+    """InputError naming the sidecar's ``category`` when the object's ground-truth label is not a
+    category of the classifier's database (``plan`` and ``bench`` check every object before any trial)."""
+    label = obj.spec.category
+    if label is not None and label not in classifier.categories:
+        from pregrasp_cli.assets import sidecar_path
+
+        raise InputError(f"{label!r} is not a category of the template database (known: "
+                         f"{', '.join(classifier.categories)})", file=sidecar_path(obj.spec.mesh), field="category")
+
+
 def classify(
     trial_or_obj: Trial | LoadedObject,
     classifier: Classifier,
@@ -106,13 +117,7 @@ def classify_plan(trial: Trial, classifier: Classifier, *, force_category: str |
     The sidecar's ``category`` (the ground-truth label that evaluation counts the trial under) must
     be a category of the classifier's database: any other label could never be right.
     """
-    label = trial.obj.spec.category
-    if label is not None and label not in classifier.categories:
-        from pregrasp_cli.assets import sidecar_path
-
-        raise InputError(f"{label!r} is not a category of the template database (known: "
-                         f"{', '.join(classifier.categories)})", file=sidecar_path(trial.obj.spec.mesh),
-                         field="category")
+    check_label(classifier, trial.obj)
     plan = new_trial_plan(trial, "classify", inputs={
         "templates": {"path": classifier.database, "examples_hash": classifier.examples_hash}})
     t0 = time.perf_counter()

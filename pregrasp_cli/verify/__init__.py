@@ -46,7 +46,6 @@ this module (envelope, sections, the driver :func:`verify_plan` / :func:`verify_
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 from typing import Any
@@ -54,7 +53,7 @@ from typing import Any
 import numpy as np
 
 from pregrasp_cli import constants
-from pregrasp_cli.errors import PregraspError
+from pregrasp_cli.errors import HandError, InputError, PregraspError
 from pregrasp_cli.model import Pose, Scene
 from pregrasp_cli.planio import PHASES, check_plan, parse_json, sha256_file
 from pregrasp_cli.verify.base import CHECKS, FAIL, PASS, SKIPPED, Check, _Ctx, _fail, _skip, _world
@@ -140,6 +139,7 @@ def _build_trial(ctx: _Ctx) -> None:
     plan, src = ctx.plan, ctx.source
     try:
         scene = Scene.from_dict(plan["scene"], file=src, where="scene")
+        assets.check_scene(scene, src, where="scene")
         obj_sec, robot = plan["object"], plan["robot"]
         obj = assets.load_object(obj_sec["mesh"], mass=obj_sec.get("mass"))
         pose = obj_sec.get("pose_initial")
@@ -149,6 +149,8 @@ def _build_trial(ctx: _Ctx) -> None:
     except KeyError as exc:
         ctx.why_no_trial = f"{exc.args[0]}: missing"
     except (PregraspError, TypeError, ValueError) as exc:
+        if isinstance(exc, HandError) and exc.field == "--hand":  # the plan's own hand
+            exc.field, exc.file = "robot.hand", src
         ctx.why_no_trial = f"cannot rebuild the trial: {exc}"
 
 
@@ -252,12 +254,12 @@ def scan_folder(folder: str | Path) -> tuple[list[Path], list[tuple[Path, str]]]
     plans, broken = [], []
     for p in sorted(Path(folder).glob("*.json")):
         try:
-            data = json.loads(p.read_text(encoding="utf-8"))
+            data = parse_json(p.read_text(encoding="utf-8"), str(p))
         except (OSError, UnicodeDecodeError) as exc:
             broken.append((p, f"cannot read ({exc.__class__.__name__})"))
             continue
-        except json.JSONDecodeError as exc:
-            broken.append((p, f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"))
+        except InputError as exc:
+            broken.append((p, exc.message))
             continue
         if isinstance(data, dict) and data.get("schema") == constants.PLAN_SCHEMA:
             plans.append(p)
@@ -270,8 +272,6 @@ def verify_path(path: str | Path, *, store=None, strict: bool = False) -> dict[s
     A file gives :func:`verify_plan`'s report; a folder ``{"folder", "passed", "plans": [reports],
     "counts": {"plans", "passed", "failed"}, "seconds"}``. Unreadable files raise InputError.
     """
-    from pregrasp_cli.errors import InputError
-
     p = Path(path)
     if str(path) != "-" and p.is_dir():
         t0 = time.perf_counter()
