@@ -289,3 +289,9 @@ def test_plan_checks_every_label_before_any_trial(tmp_path, write_object, box_me
     code, _, stderr = run_main(["plan", str(box_mesh_file.parent), "--workers", "1", "-o", str(out)], capsys)
     assert code == 1 and stderr.startswith(f"Error: {odd.with_suffix('.yaml')}: category:"), stderr
     assert not out.exists()  # refused before the box's trial ran
+
+
+def test_render_of_a_folder_without_plans_names_the_folder(tmp_path, tmp_env, capsys):
+    (tmp_path / "empty").mkdir()
+    code, _, stderr = run_main(["render", str(tmp_path / "empty")], capsys)
+    assert code == 1 and stderr.startswith(f"Error: {tmp_path / 'empty'}: folder holds no pregrasp plan"), stderr

@@ -35,7 +35,12 @@ def render_cmd(path, output, size) -> None:
         out = output or path / "contact_sheet.png"
         if out.suffix.lower() != ".png":
             raise click.UsageError("a contact sheet is a PNG: give -o sheet.png")
-        entries = render.render_contact_sheet(render.plan_files(path), out, wh)
+        plans = render.plan_files(path)
+        if not plans:
+            from pregrasp_cli.errors import InputError
+
+            raise InputError("folder holds no pregrasp plan files (*.json) to render", file=path)
+        entries = render.render_contact_sheet(plans, out, wh)
         ok = sum(e.success for e in entries)
         for e in entries:
             if e.error:
