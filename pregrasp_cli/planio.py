@@ -168,8 +168,11 @@ FIELDS_SCHEMA = {
         "adapt": {"type": "object", "properties": {"candidates": {"type": "array", "items": {
             "type": "object", "properties": {"reachable": {"type": "boolean"},
                                              "joints": {"type": ["object", "null"]}}}}}},
-        "slide": {"type": "object", "properties": {"object_pose_final": _POSE, "waypoints": {"type": "array"}}},
-        "grasp": {"type": "object"},
+        "slide": {"type": "object", "properties": {"object_pose_final": _POSE, "waypoints": {"type": "array", "items": {
+            "type": "object", "properties": {"hand_pose": _POSE, "hand_pose_commanded": _POSE,
+                                             "object_pose": _POSE}}}}},
+        "grasp": {"type": "object", "properties": {"hand_pose": dict(_POSE, type=["object", "null"]),
+                                                   "object_pose": dict(_POSE, type=["object", "null"])}},
         "trajectory": {"type": "object"},
     },
 }

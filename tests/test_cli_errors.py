@@ -103,6 +103,9 @@ def _classified(tmp_path, box_mesh_file, capsys):
     (lambda d: d["scene"]["friction"].update(hand_object=-1.0), "scene.friction.hand_object"),
     (lambda d: d["scene"]["table"].update(size=[-1.0, 1.6, 0.05]), "scene.table.size[0]"),
     (lambda d: d.update(phase="adapt", adapt={"candidates": "x"}), "adapt.candidates"),
+    (lambda d: d.update(phase="adapt", slide={"waypoints": [{"hand_pose": {"position": [0, 0, 1],
+                                                                          "quat_xyzw": [0, 0, 0, 0]}}]}),
+     "slide.waypoints[0].hand_pose.quat_xyzw"),
 ])
 def test_bad_plan_fields_are_named_with_their_path(edit, field, tmp_path, box_mesh_file, tmp_env, capsys):
     """A damaged plan fails at once with one line naming the plan file and the field's path in it
