@@ -145,10 +145,11 @@ def write_plans_stdout(plans: Iterable[dict[str, Any]]) -> None:
 #: checked by :func:`check_fields` on every plan read): a hand-edited or damaged plan fails with the
 #: field's path in the file instead of deep inside a phase. Fields not named here are not checked.
 _NUMBER = {"type": "number"}
+#: A plan's quaternions are unit ones (conventions.md); the writers' are within 1e-15 of it.
+UNIT_TOLERANCE = 1e-6
 _POSE = {"type": "object", "required": ["position"], "properties": {
     "position": {"type": "array", "items": _NUMBER, "minItems": 3, "maxItems": 3},
-    "quat_xyzw": {"type": "array", "items": _NUMBER, "minItems": 4, "maxItems": 4,
-                  "not": {"const": [0, 0, 0, 0]}},
+    "quat_xyzw": {"type": "array", "items": _NUMBER, "minItems": 4, "maxItems": 4, "unitNorm": UNIT_TOLERANCE},
     "frame_id": {"type": "string"}}}
 _POSITIVE = {"type": "number", "exclusiveMinimum": 0}
 FIELDS_SCHEMA = {
@@ -192,16 +193,20 @@ def check_fields(data: dict[str, Any], source: str) -> None:
     if errors:
         e = errors[0]
         message = e.message if len(e.message) <= 120 else e.message[:117] + "..."
-        if e.validator == "not":
-            message = "must not be all zeros"
         raise InputError(message, file=source, field=_field_path(e.absolute_path) or None)
 
 
 @functools.lru_cache(maxsize=1)
 def _validator():
-    from jsonschema import Draft202012Validator  # 75 ms to import: only when a plan is read
+    from jsonschema import Draft202012Validator, ValidationError, validators  # 75 ms to import: when a plan is read
 
-    return Draft202012Validator(FIELDS_SCHEMA)
+    def unit_norm(validator, tolerance, instance, schema):
+        if validator.is_type(instance, "array") and all(validator.is_type(v, "number") for v in instance):
+            norm = math.sqrt(sum(float(v) * float(v) for v in instance))
+            if abs(norm - 1.0) > tolerance:
+                yield ValidationError(f"must be a unit quaternion (its norm is {norm:.6g})")
+    checker = validators.extend(Draft202012Validator, {"unitNorm": unit_norm})
+    return checker(FIELDS_SCHEMA)
 
 
 def check_plan(data: Any, source: str, *, phases: Iterable[str] | None = None) -> dict[str, Any]:

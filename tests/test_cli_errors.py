@@ -100,6 +100,8 @@ def _classified(tmp_path, box_mesh_file, capsys):
      "object.pose_initial.position"),
     (lambda d: d["object"].update(pose_initial={"position": [0.5, 0.0, 0.7], "quat_xyzw": [0, 0, 0, 0]}),
      "object.pose_initial.quat_xyzw"),
+    (lambda d: d["object"].update(pose_initial={"position": [0.5, 0.0, 0.7], "quat_xyzw": [0, 0, 0, 5]}),
+     "object.pose_initial.quat_xyzw"),
     (lambda d: d["scene"]["friction"].update(hand_object=-1.0), "scene.friction.hand_object"),
     (lambda d: d["scene"]["table"].update(size=[-1.0, 1.6, 0.05]), "scene.table.size[0]"),
     (lambda d: d.update(phase="adapt", adapt={"candidates": "x"}), "adapt.candidates"),
