@@ -244,6 +244,13 @@ def check_plan(data: Any, source: str, *, phases: Iterable[str] | None = None) -
 
 def read_plan(path: str | Path, *, phases: Iterable[str] | None = None) -> dict[str, Any]:
     """Read one plan from a file or ``-`` (stdin); a clear InputError names file and field."""
+    data, source = load_json(path)
+    return check_plan(data, source, phases=phases)
+
+
+def load_json(path: str | Path) -> tuple[Any, str]:
+    """The JSON value of a file or ``-`` (stdin) and the name errors give it (``<stdin>`` for ``-``),
+    by :func:`parse_json`; InputError when the file is missing or unreadable."""
     source = "<stdin>" if str(path) == "-" else str(path)
     try:
         text = sys.stdin.read() if str(path) == "-" else Path(path).read_text(encoding="utf-8")
@@ -251,7 +258,7 @@ def read_plan(path: str | Path, *, phases: Iterable[str] | None = None) -> dict[
         raise InputError("no such file", file=source) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read ({exc.__class__.__name__})", file=source) from None
-    return check_plan(parse_json(text, source), source, phases=phases)
+    return parse_json(text, source), source
 
 
 def parse_json(text: str, source: str) -> Any:
@@ -276,3 +283,26 @@ def _finite_float(text: str) -> float:
 
 def _no_constant(name: str):
     raise ValueError(f"{name} is not a JSON number")
+
+
+def plan_files(folder: str | Path) -> list[Path]:
+    """``*.json`` files in ``folder`` (sorted) whose top-level ``schema`` is a pregrasp plan."""
+    return [p for p, data, _ in scan_folder(folder) if data is not None]
+
+
+def scan_folder(folder: str | Path):
+    """``(path, plan, None)`` for each plan file of ``folder`` (as :func:`plan_files`, parsed once) and
+    ``(path, None, why)`` for each ``*.json`` file that could not be read as JSON at all (a truncated or
+    empty plan is one of these, not a non-plan), in file order; other JSON files are left out. A
+    generator: one parsed plan is held at a time."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise InputError("not a folder", file=str(folder))
+    for p in sorted(folder.glob("*.json")):
+        try:
+            data, _ = load_json(p)
+        except InputError as exc:
+            yield p, None, exc.message
+            continue
+        if isinstance(data, dict) and data.get("schema") == PLAN_SCHEMA:
+            yield p, data, None

@@ -21,7 +21,6 @@ same plan gives the same bytes (no metadata, no timestamps).
 from __future__ import annotations
 
 import io
-import json
 import math
 import os
 import tempfile
@@ -523,22 +522,6 @@ def render_plan(plan: dict[str, Any], path: str | Path, size: tuple[int, int] = 
     if suffix == ".png":
         return render_plan_png(plan, path, size, source=source)
     raise InputError(f"unknown picture type {suffix or '(none)'!r}: use .png or .gif", file=str(path), field="--output")
-
-
-def plan_files(folder: str | Path) -> list[Path]:
-    """The ``*.json`` plan files in ``folder`` (sorted; files that are not pregrasp plans left out)."""
-    folder = Path(folder)
-    if not folder.is_dir():
-        raise InputError("not a folder", file=str(folder))
-    out = []
-    for p in sorted(folder.glob("*.json")):
-        try:
-            data = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-            continue
-        if isinstance(data, dict) and data.get("schema") == "pregrasp.plan":
-            out.append(p)
-    return out
 
 
 @dataclass(frozen=True)

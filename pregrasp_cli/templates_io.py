@@ -333,8 +333,8 @@ def check_hands(entries: Iterable[Entry]) -> None:
                 raise TemplateError(exc.message, file=entry.source, field=f"{entry.label}: hand") from None
         for field in ("joints", "joints_open", "joints_closed"):
             state = getattr(entry.record, field, None)
-            for i, (name, q) in enumerate(zip(getattr(state, "names", ()), getattr(state, "positions", ()))):
-                where = f"{entry.label}: {field}"
+            where = f"{entry.label}: {field}"
+            for name, q in zip(getattr(state, "names", ()), getattr(state, "positions", ())):
                 if name not in limits[ref]:
                     raise TemplateError(f"{name!r} is not a joint of hand {hand!r}", file=entry.source, field=where)
                 lo, hi = limits[ref][name]

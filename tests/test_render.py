@@ -16,7 +16,7 @@ from PIL import Image
 
 from pregrasp_cli import assets, constants, render
 from pregrasp_cli.geometry import hand_rotation, make_transform, palm_rotation_in_hand, pose_to_matrix
-from pregrasp_cli.planio import new_plan, write_plan
+from pregrasp_cli.planio import new_plan, plan_files, write_plan
 from pregrasp_cli.phases.context import envelope_sections, make_trial
 from pregrasp_cli.sim import World
 
@@ -230,7 +230,7 @@ def test_contact_sheet_marks_success_and_failure(full_plan, tmp_path):
     write_plan(full_plan, tmp_path / "a.json")
     write_plan(bad, tmp_path / "b.json")
     (tmp_path / "notes.json").write_text(json.dumps({"not": "a plan"}))
-    files = render.plan_files(tmp_path)
+    files = plan_files(tmp_path)
     assert [f.name for f in files] == ["a.json", "b.json"]
     entries = render.render_contact_sheet(files, tmp_path / "sheet.png", SIZE)
     assert [(e.name, e.success) for e in entries] == [("food_box", True), ("food_box_b", False)]

@@ -27,7 +27,7 @@ def render_cmd(path, output, size) -> None:
     import time
 
     from pregrasp_cli import render
-    from pregrasp_cli.planio import read_plan
+    from pregrasp_cli.planio import plan_files, read_plan
 
     wh = render.parse_size(size)
     t0 = time.perf_counter()
@@ -35,7 +35,7 @@ def render_cmd(path, output, size) -> None:
         out = output or path / "contact_sheet.png"
         if out.suffix.lower() != ".png":
             raise click.UsageError("a contact sheet is a PNG: give -o sheet.png")
-        plans = render.plan_files(path)
+        plans = plan_files(path)
         if not plans:
             from pregrasp_cli.errors import InputError
 

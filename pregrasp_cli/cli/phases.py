@@ -208,7 +208,7 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
     from pregrasp_cli import assets
     from pregrasp_cli.phases.context import open_world, trial_from_plan
     from pregrasp_cli.phases.grasp import direct_plan, grasp_plan
-    from pregrasp_cli.phases.poses import check_on_table, parse_pose
+    from pregrasp_cli.phases.poses import parse_pose, pose_on_table
     from pregrasp_cli.planio import read_plan
     from pregrasp_cli.store import TemplateStore
 
@@ -227,9 +227,7 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
             if pose is None:
                 raise click.UsageError("--strategy on a mesh needs --pose x,y,yaw")
             trial, plan = _mesh_grasp_plan(plan_path, scene_path, seed)
-            x, y, yaw = parse_pose(pose)
-            check_on_table(trial.scene, x, y)
-            object_pose = assets.object_pose_on_table(trial.obj, trial.scene, x, y, yaw)
+            object_pose = pose_on_table(trial.obj, trial.scene, pose)
         else:
             plan = read_plan(plan_path, phases=("slide", "grasp", "plan"))
             trial = trial_from_plan(plan, source)
@@ -248,15 +246,14 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
     else:
         if pose is None:
             raise click.UsageError("--direct needs --pose x,y,yaw")
-        x, y, yaw = parse_pose(pose)
+        xyz = parse_pose(pose)  # before the mesh is loaded: a bad --pose fails at once
         is_mesh = plan_path != "-" and assets.is_mesh_file(Path(plan_path))
         if is_mesh:
             trial, plan = _mesh_grasp_plan(plan_path, scene_path, seed)
         else:
             plan = read_plan(plan_path)
             trial = trial_from_plan(plan, source)
-        check_on_table(trial.scene, x, y)
-        object_pose = assets.object_pose_on_table(trial.obj, trial.scene, x, y, yaw)
+        object_pose = pose_on_table(trial.obj, trial.scene, xyz)
         plan["object"].update(pose_initial=object_pose.to_dict(), pose_index=None)  # --pose: no placement
         with TemplateStore.open(db_path) as store, open_world(trial) as world:
             out = direct_plan(plan, world, store, trial, object_pose,

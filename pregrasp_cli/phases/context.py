@@ -114,14 +114,20 @@ def make_trial(
     seed: int = 0,
     pose: Pose | None = None,
     pose_index: int | None = None,
+    hand_from: tuple[str | None, str] | None = None,
 ) -> Trial:
-    """A Trial for ``obj`` on ``scene``; ``hand`` overrides the scene's hand (a name or a spec path)."""
+    """A Trial for ``obj`` on ``scene``; ``hand`` overrides the scene's hand (a name or a spec path).
+
+    ``hand_from`` (file, field) is where an unknown hand name is reported to come from (default:
+    ``--hand`` when ``hand`` is given, else the scene file's ``robot.hand``).
+    """
     hand_ref = hand or scene.robot.hand
     try:
         spec = cached_hand(hand_ref)
     except HandError as exc:
         if exc.field == "hand" and exc.file is None:  # an unknown name: say where it came from
-            exc.field, exc.file = ("--hand", None) if hand else ("robot.hand", scene_path and str(scene_path))
+            where = hand_from or ((None, "--hand") if hand else (scene_path and str(scene_path), "robot.hand"))
+            exc.file, exc.field = where
         raise
     urdf = cached_robot_urdf(spec, scene.robot.arm)
     return Trial(
@@ -212,20 +218,16 @@ def trial_from_plan(plan: dict[str, Any], source: str) -> Trial:
         )
     pose = obj_section.get("pose_initial")
     pose = None if pose is None else Pose.from_dict(pose, file=source, where="object.pose_initial")
-    try:
-        return make_trial(
-            obj,
-            scene,
-            scene_path=(plan.get("inputs", {}).get("scene") or {}).get("path"),
-            hand=robot.get("hand_ref") or robot.get("hand"),
-            seed=int(plan.get("seed", 0)),
-            pose=pose,
-            pose_index=obj_section.get("pose_index"),
-        )
-    except HandError as exc:
-        if exc.field == "--hand":  # the plan's own hand
-            exc.field, exc.file = "robot.hand", source
-        raise
+    return make_trial(
+        obj,
+        scene,
+        scene_path=(plan.get("inputs", {}).get("scene") or {}).get("path"),
+        hand=robot.get("hand_ref") or robot.get("hand"),
+        seed=int(plan.get("seed", 0)),
+        pose=pose,
+        pose_index=obj_section.get("pose_index"),
+        hand_from=(source, "robot.hand"),
+    )
 
 
 def open_world(trial: Trial):

@@ -49,6 +49,14 @@ def parse_pose(text: str, field: str = "--pose") -> tuple[float, float, float]:
     return values  # type: ignore[return-value]
 
 
+def pose_on_table(obj: assets.LoadedObject, scene, pose) -> Pose:
+    """The object's pose resting on the table at ``pose`` (text ``x,y,yaw`` or a triple, as ``--pose``);
+    InputError naming ``--pose`` when it is malformed or (x, y) lies off the table top."""
+    x, y, yaw = parse_pose(pose) if isinstance(pose, str) else tuple(float(v) for v in pose)
+    check_on_table(scene, x, y)
+    return assets.object_pose_on_table(obj, scene, x, y, yaw)
+
+
 def check_on_table(scene, x: float, y: float, field: str = "--pose") -> None:
     """InputError naming ``field`` when (x, y) (m, world) is not over the scene's table top."""
     t = scene.table
@@ -118,9 +126,7 @@ def select_pose(trial: Trial, world, *, pose: str | tuple[float, float, float] |
     if pose is not None and pose_index is not None:
         raise InputError("give --pose or --pose-index, not both", field="--pose")
     if pose is not None:
-        x, y, yaw = parse_pose(pose) if isinstance(pose, str) else tuple(float(v) for v in pose)
-        check_on_table(trial.scene, x, y)
-        return trial.with_pose(assets.object_pose_on_table(trial.obj, trial.scene, x, y, yaw), None)
+        return trial.with_pose(pose_on_table(trial.obj, trial.scene, pose), None)
     if pose_index is None:
         if trial.pose_initial is not None:
             return trial

@@ -53,9 +53,9 @@ from typing import Any
 import numpy as np
 
 from pregrasp_cli import constants
-from pregrasp_cli.errors import HandError, InputError, PregraspError
+from pregrasp_cli.errors import InputError, PregraspError
 from pregrasp_cli.model import Pose, Scene
-from pregrasp_cli.planio import PHASES, check_plan, parse_json, sha256_file
+from pregrasp_cli.planio import PHASES, check_plan, load_json, scan_folder, sha256_file
 from pregrasp_cli.verify.base import CHECKS, FAIL, PASS, SKIPPED, Check, _Ctx, _fail, _skip, _world
 from pregrasp_cli.verify.replay import (
     check_grasp_contacts, check_grasp_epsilon, check_grasp_lift, check_slide_region, check_slide_replay,
@@ -145,12 +145,10 @@ def _build_trial(ctx: _Ctx) -> None:
         pose = obj_sec.get("pose_initial")
         pose = None if pose is None else Pose.from_dict(pose, file=src, where="object.pose_initial")
         ctx.trial = make_trial(obj, scene, hand=robot.get("hand_ref") or robot.get("hand"),
-                               seed=int(plan.get("seed", 0)), pose=pose)
+                               seed=int(plan.get("seed", 0)), pose=pose, hand_from=(src, "robot.hand"))
     except KeyError as exc:
         ctx.why_no_trial = f"{exc.args[0]}: missing"
     except (PregraspError, TypeError, ValueError) as exc:
-        if isinstance(exc, HandError) and exc.field == "--hand":  # the plan's own hand
-            exc.field, exc.file = "robot.hand", src
         ctx.why_no_trial = f"cannot rebuild the trial: {exc}"
 
 
@@ -243,61 +241,31 @@ def _report(source: str, plan: dict, checks: list[Check], strict: bool, t0: floa
             "checks": [c.to_dict() for c in checks], "seconds": round(time.perf_counter() - t0, 4)}
 
 
-def plan_files(folder: str | Path) -> list[Path]:
-    """``*.json`` files in ``folder`` (sorted) whose top-level ``schema`` is a pregrasp plan."""
-    return scan_folder(folder)[0]
-
-
-def scan_folder(folder: str | Path) -> tuple[list[Path], list[tuple[Path, str]]]:
-    """The plan files of ``folder`` (as :func:`plan_files`) and the ``*.json`` files that could not be
-    read as JSON at all, each with why (a truncated or empty plan is one of these, not a non-plan)."""
-    plans, broken = [], []
-    for p in sorted(Path(folder).glob("*.json")):
-        try:
-            data = parse_json(p.read_text(encoding="utf-8"), str(p))
-        except (OSError, UnicodeDecodeError) as exc:
-            broken.append((p, f"cannot read ({exc.__class__.__name__})"))
-            continue
-        except InputError as exc:
-            broken.append((p, exc.message))
-            continue
-        if isinstance(data, dict) and data.get("schema") == constants.PLAN_SCHEMA:
-            plans.append(p)
-    return plans, broken
-
-
 def verify_path(path: str | Path, *, store=None, strict: bool = False) -> dict[str, Any]:
     """Verify a plan file (or ``-``) or every plan in a folder.
 
     A file gives :func:`verify_plan`'s report; a folder ``{"folder", "passed", "plans": [reports],
-    "counts": {"plans", "passed", "failed"}, "seconds"}``. Unreadable files raise InputError.
+    "counts": {"plans", "passed", "failed"}, "seconds"}``, a file of it that is not valid JSON a
+    failed report. An unreadable file (or a folder without plans) raises InputError.
     """
     p = Path(path)
     if str(path) != "-" and p.is_dir():
         t0 = time.perf_counter()
-        plans, broken = scan_folder(p)
-        if not plans and not broken:
+        reports = []
+        for f, data, why in scan_folder(p):
+            if why is None:
+                reports.append(verify_plan(data, str(f), store=store, strict=strict))
+            else:  # a plan file that cannot be read fails, it is not left out
+                checks = [_fail("envelope", why)] + [_skip(n, "the envelope is unreadable") for n in CHECKS[1:]]
+                reports.append(_report(str(f), {}, checks, strict, time.perf_counter()))
+        if not reports:
             raise InputError("no pregrasp plan (*.json) in the folder", file=str(p))
-        reports = [verify_path(f, store=store, strict=strict) for f in plans]
-        t_broken = time.perf_counter()
-        for f, why in broken:  # a plan file that cannot be read fails, it is not left out
-            checks = [_fail("envelope", why)] + [_skip(n, "the envelope is unreadable") for n in CHECKS[1:]]
-            reports.append(_report(str(f), {}, checks, strict, t_broken))
-        reports.sort(key=lambda r: r["plan"])
         ok = sum(r["passed"] for r in reports)
         return {"folder": str(p), "passed": ok == len(reports), "plans": reports,
                 "counts": {"plans": len(reports), "passed": ok, "failed": len(reports) - ok},
                 "seconds": round(time.perf_counter() - t0, 4)}
-    import sys
-
-    source = "<stdin>" if str(path) == "-" else str(path)
-    try:
-        text = sys.stdin.read() if str(path) == "-" else p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError("no such file", file=source) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read ({exc.__class__.__name__})", file=source) from None
-    return verify_plan(parse_json(text, source), source, store=store, strict=strict)
+    data, source = load_json(path)
+    return verify_plan(data, source, store=store, strict=strict)
 
 
-__all__ = ["CHECKS", "Check", "plan_files", "scan_folder", "verify_path", "verify_plan"]
+__all__ = ["CHECKS", "Check", "verify_path", "verify_plan"]
