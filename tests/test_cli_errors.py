@@ -300,3 +300,24 @@ def test_render_of_a_folder_without_plans_names_the_folder(tmp_path, tmp_env, ca
     (tmp_path / "empty").mkdir()
     code, _, stderr = run_main(["render", str(tmp_path / "empty")], capsys)
     assert code == 1 and stderr.startswith(f"Error: {tmp_path / 'empty'}: folder holds no pregrasp plan"), stderr
+
+
+@pytest.mark.parametrize("args, named", [
+    (["plan", "--poses", "-1"], "--poses"),
+    (["plan", "--no-such-option"], "--no-such-option"),
+    (["no-such-command"], "no-such-command"),
+    (["grasp", "--hand", "five-finger", "x.json"], "--hand"),
+    (["classify"], "PATHS"),
+    (["bench", "--trial-timeout", "nan"], "--trial-timeout"),
+])
+def test_usage_errors_are_one_line_exit_2(args, named, capsys):
+    code, stdout, stderr = run_main(args, capsys)
+    lines = stderr.strip().splitlines()
+    assert code == 2, stderr
+    assert len(lines) == 1 and lines[0].startswith("Error: pregrasp") and named in lines[0], stderr
+    assert "--help" in lines[0] and stdout == ""
+
+
+def test_a_group_without_a_command_shows_its_help(capsys):
+    code, stdout, stderr = run_main(["templates"], capsys)
+    assert "Usage: pregrasp templates" in stdout + stderr and "import" in stdout + stderr
