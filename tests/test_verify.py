@@ -221,6 +221,32 @@ def test_slide_outside_f_is_caught(slide_plan):
     assert c["status"] == "fail" and c["value"]["distance_to_boundary"] < -0.5
 
 
+def test_a_slide_that_reports_missing_f_is_not_failed_for_it(slide_plan):
+    """A plan that says its slide missed F (a ball rolled away, a push found no path) passes: the
+    in-region check is skipped with the slide's reason, the pushes it recorded still replay."""
+    missed = copy.deepcopy(slide_plan)
+    missed["slide"]["final_region"] = [[0.0, 0.5], [0.1, 0.5], [0.1, 0.6], [0.0, 0.6]]
+    missed["slide"]["in_final_region"] = False
+    missed["slide"]["reason"] = "no trial reached F"
+    missed["result"] = {"success": False, "reason": "no trial reached F"}
+    report = verify_plan(missed, "missed.json")
+    assert status(report)["slide.in_region"] == "skipped" and status(report)["slide.replay"] == "pass"
+    assert "no trial reached F" in check(report, "slide.in_region")["detail"] and report["passed"]
+    # the same slide claimed in F by the slide plan's result is still caught
+    claimed = copy.deepcopy(missed)
+    claimed["slide"]["in_final_region"] = True
+    claimed["result"] = {"success": True, "reason": "reached F"}
+    assert status(verify_plan(claimed, "claimed.json"))["slide.in_region"] == "fail"
+    # a plan of every phase claims F when it grasped after the slide, not when it stopped at it
+    stopped = copy.deepcopy(claimed)
+    stopped["phase"] = "plan"
+    assert status(verify_plan(stopped, "stopped.json"))["slide.in_region"] == "skipped"
+    stopped["grasp"] = {"success": False, "reason": "slide did not reach F"}
+    assert status(verify_plan(stopped, "stopped.json"))["slide.in_region"] == "skipped"
+    stopped["grasp"]["reason"] = "no force-closure grasp passed the lift test"
+    assert status(verify_plan(stopped, "stopped.json"))["slide.in_region"] == "fail"
+
+
 def test_an_overhang_shorter_than_the_plans_min_overhang_is_caught(slide_plan, env):
     from pregrasp_cli.geometry import pose_to_matrix, transform_points
     from pregrasp_cli.model import Pose

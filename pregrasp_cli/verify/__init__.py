@@ -23,6 +23,8 @@ the tolerance it was held to:
     slide commands the poses as recorded, each push on a reset client); the replayed final pose
     (own code) must have its mesh centroid inside F, stand upright within 10 deg and meet F's
     overhang bound, and a recorded final pose claimed in F must lie ``slide.in_region_margin`` inside it.
+    The in-region check is skipped for a plan that reports that its slide missed F
+    (:func:`slide_missed_f`): a failure reported honestly passes, its pushes still replayed.
     A plan that restarted replays the pushes of ``plan.restarts`` first, from ``object.pose_initial``
     (each within the same tolerances), and its slide must start where they left the object.
 ``grasp.contacts_on_surface``
@@ -217,7 +219,8 @@ def verify_plan(plan: Any, source: str = "plan", *, store=None, strict: bool = F
             and bool(ctx.plan["slide"].get("waypoints"))
         if checks[-1].status == FAIL and "cannot check" in checks[-1].detail:
             ctx.extra.pop("T_slide_final", None)
-        checks.append(_run("slide.in_region", check_slide_region, ctx))
+        missed = slide_missed_f(plan)
+        checks.append(_skip("slide.in_region", missed) if missed else _run("slide.in_region", check_slide_region, ctx))
     g = plan.get("grasp")
     why = section("grasp")
     if not why and not g.get("contacts"):
@@ -232,6 +235,23 @@ def verify_plan(plan: Any, source: str = "plan", *, store=None, strict: bool = F
         checks.append(_run("grasp.epsilon", check_grasp_epsilon, ctx))
         checks.append(_run("grasp.lift", check_grasp_lift, ctx))
     return _report(source, plan, checks, strict, t0)
+
+
+def slide_missed_f(plan: dict) -> str:
+    """Why the plan does not claim that its slide left the object in F ("" when it does): a slide
+    plan whose result failed, or a later phase's plan without a grasp after the slide (the grasp
+    phase runs only on an object in F). The in-region check tests that claim; a plan that reports
+    its slide's failure is not failed for it (its pushes are still replayed)."""
+    s = plan["slide"]
+    reason = str(s.get("reason") or "")[:160]
+    if s.get("in_final_region") is False:
+        return f"the slide did not reach F ({reason})"
+    if plan.get("phase") == "slide":
+        ok = (plan.get("result") or {}).get("success") is not False
+    else:
+        g = plan.get("grasp")
+        ok = isinstance(g, dict) and g.get("reason") != "slide did not reach F"
+    return "" if ok else f"the slide did not reach F ({reason})"
 
 
 def _report(source: str, plan: dict, checks: list[Check], strict: bool, t0: float) -> dict[str, Any]:
