@@ -418,6 +418,20 @@ def placement_rng(obj_name: str, seed: int) -> np.random.Generator:
     return np.random.default_rng([int(seed), int.from_bytes(digest[:8], "little")])
 
 
+#: A mesh whose footprint centre lies farther than this (m) from its frame's origin gets a hint in
+#: the placement error: placements put the frame's origin, not the mesh, in the rectangle.
+OFF_ORIGIN_HINT = 0.1
+
+
+def _off_origin_hint(obj: LoadedObject) -> str:
+    lo, hi = obj.mesh.bounds
+    d = float(np.hypot(*((lo + hi)[:2] / 2)))
+    if d <= OFF_ORIGIN_HINT:
+        return ""
+    return (f" (the mesh lies {d:.2f} m from its frame's origin in x-y, and placements put that origin in "
+            f"the placement rectangle: centre the mesh on its origin)")
+
+
 def sample_placements(
     obj: LoadedObject,
     scene: Scene,
@@ -445,7 +459,8 @@ def sample_placements(
     while len(poses) < wanted:
         if draws >= pl.max_draws:
             raise InputError(
-                f"only {len(poses)} of {wanted} poses for {obj.name!r} were reachable after {draws} draws",
+                f"only {len(poses)} of {wanted} poses for {obj.name!r} were reachable after {draws} draws"
+                + _off_origin_hint(obj),
                 file=scene_file,
                 field="placement.max_draws",
             )

@@ -408,6 +408,18 @@ def test_sampling_redraws_unreachable_and_gives_up():
     assert len(assets.sample_placements(obj, ignore, lambda p: False)) == 18
 
 
+def test_a_mesh_far_from_its_origin_is_named_when_no_placement_is_reachable():
+    scene = assets.load_scene(constants.DEFAULT_SCENE)
+    near, far = _box_obj(), _box_obj("far")
+    far.mesh.apply_translation((1.0, 2.0, 0.0))  # a CAD export: the part 2.2 m from the file's origin
+    with pytest.raises(InputError) as info:
+        assets.sample_placements(far, scene, lambda p: False)
+    assert "lies 2.24 m from its frame's origin" in str(info.value)
+    with pytest.raises(InputError) as info:
+        assets.sample_placements(near, scene, lambda p: False)
+    assert "origin" not in str(info.value)
+
+
 def test_the_first_placements_are_the_full_lists_first_and_test_fewer_draws():
     scene = assets.load_scene(constants.DEFAULT_SCENE)
     obj = _box_obj()
