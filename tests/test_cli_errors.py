@@ -321,3 +321,14 @@ def test_usage_errors_are_one_line_exit_2(args, named, capsys):
 def test_a_group_without_a_command_shows_its_help(capsys):
     code, stdout, stderr = run_main(["templates"], capsys)
     assert "Usage: pregrasp templates" in stdout + stderr and "import" in stdout + stderr
+
+
+@pytest.mark.parametrize("command", [["plan"], ["bench", "--poses", "1"]])
+def test_a_hand_without_preshapes_is_refused_before_any_trial(command, tmp_path, tmp_env, capsys):
+    """The shipped templates are for the five-finger hand: `plan --hand three-digit` would fail
+    every trial in adapt; it is one error naming --hand instead, with nothing written."""
+    out = tmp_path / "out"
+    code, stdout, stderr = run_main([*command, "--hand", "three-digit", "-o", str(out)], capsys)
+    lines = stderr.strip().splitlines()
+    assert code == 1 and len(lines) == 1 and lines[0].startswith("Error: --hand: ") and "'three-digit'" in lines[0]
+    assert "five-finger" in lines[0] and not out.exists() and stdout == ""

@@ -164,6 +164,7 @@ def plan_cmd(paths, output, scene_path, hand, poses, seed, workers, resume, tria
     from pregrasp_cli.classifier import load_classifier
     from pregrasp_cli.errors import NoFeasiblePlan
     from pregrasp_cli.phases.classify import check_category, check_label
+    from pregrasp_cli.phases.context import check_hand_templates
     from pregrasp_cli.phases.plan import PlanSettings, jobs_for, summarise
     from pregrasp_cli.store import TemplateStore
 
@@ -171,6 +172,7 @@ def plan_cmd(paths, output, scene_path, hand, poses, seed, workers, resume, tria
     scene = assets.load_scene(scene_file)
     objects = assets.discover_objects(paths or [constants.BUNDLED_OBJECTS], mass=mass)
     with TemplateStore.open(db_path) as store:
+        check_hand_templates(store, scene, scene_path=scene_file, hand=hand)
         model = load_classifier(store, seed)  # trains (and caches) once before the workers start
     for obj in objects:
         check_label(model, obj)
@@ -269,6 +271,7 @@ def bench_cmd(experiment, poses, seed, workers, output, objects_paths, methods_c
     from pregrasp_cli import assets, constants, planio
     from pregrasp_cli.classifier import load_classifier
     from pregrasp_cli.phases.classify import check_label
+    from pregrasp_cli.phases.context import check_hand_templates
     from pregrasp_cli.phases.plan import PlanSettings, experiment_table, jobs_for, table_csv
     from pregrasp_cli.store import TemplateStore
 
@@ -276,6 +279,7 @@ def bench_cmd(experiment, poses, seed, workers, output, objects_paths, methods_c
     scene = assets.load_scene(scene_file)
     objects = assets.discover_objects(list(objects_paths) or [constants.BUNDLED_OBJECTS])
     with TemplateStore.open(db_path) as store:
+        check_hand_templates(store, scene, scene_path=scene_file, hand=hand)
         model = load_classifier(store, seed)
     for obj in objects:
         check_label(model, obj)

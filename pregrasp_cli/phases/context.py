@@ -105,6 +105,35 @@ class Trial:
         return dataclasses.replace(self, pose_initial=pose, pose_index=index)
 
 
+def _hand_source(scene_path, hand, hand_from) -> tuple[str | None, str]:
+    return hand_from or ((None, "--hand") if hand else (scene_path and str(scene_path), "robot.hand"))
+
+
+def trial_hand(scene: Scene, *, scene_path: str | Path | None = None, hand: str | None = None,
+               hand_from: tuple[str | None, str] | None = None) -> HandSpec:
+    """The hand a trial plans with (``hand``, else the scene's), an unknown name reported as
+    coming from ``hand_from`` (see :func:`make_trial`)."""
+    try:
+        return cached_hand(hand or scene.robot.hand)
+    except HandError as exc:
+        if exc.field == "hand" and exc.file is None:  # an unknown name: say where it came from
+            exc.file, exc.field = _hand_source(scene_path, hand, hand_from)
+        raise
+
+
+def check_hand_templates(store, scene: Scene, *, scene_path: str | Path | None = None, hand: str | None = None) -> None:
+    """InputError, before any trial of ``plan`` or ``bench``, when the template database holds no
+    preshape for the hand the trials would plan with: every trial's adapt would find none."""
+    spec = trial_hand(scene, scene_path=scene_path, hand=hand)
+    made_for = {p.hand for c in store.categories() for p in store.preshapes(c.name)}
+    if spec.name not in made_for:
+        where = _hand_source(scene_path, hand, None)
+        raise InputError(f"the template database has no preshape for the hand {spec.name!r} (its preshapes are "
+                         f"for {', '.join(sorted(made_for)) or 'no hand'}): import templates for it with "
+                         f"'pregrasp templates import', or plan single grasps with 'pregrasp grasp --strategy'",
+                         file=where[0], field=where[1])
+
+
 def make_trial(
     obj: assets.LoadedObject,
     scene: Scene,
@@ -122,13 +151,7 @@ def make_trial(
     ``--hand`` when ``hand`` is given, else the scene file's ``robot.hand``).
     """
     hand_ref = hand or scene.robot.hand
-    try:
-        spec = cached_hand(hand_ref)
-    except HandError as exc:
-        if exc.field == "hand" and exc.file is None:  # an unknown name: say where it came from
-            where = hand_from or ((None, "--hand") if hand else (scene_path and str(scene_path), "robot.hand"))
-            exc.file, exc.field = where
-        raise
+    spec = trial_hand(scene, scene_path=scene_path, hand=hand, hand_from=hand_from)
     urdf = cached_robot_urdf(spec, scene.robot.arm)
     return Trial(
         scene=scene,
