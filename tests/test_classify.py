@@ -366,3 +366,24 @@ def test_cli_errors(cli_env, tmp_path):
     code, out, err = run_cli("classify", str(constants.BUNDLED_OBJECTS / "cd.obj"), "--category", "nope")
     assert code == 1 and out == ""
     assert err.startswith("Error: ") and "--category" in err and "nope" in err
+
+
+def test_an_added_example_teaches_the_classifier_a_thin_heavy_object(db_copy, tmp_path, bundled):
+    """The README's recipe: a 170 g phone is a light box to the shipped examples (all flat ones weigh
+    under 10 g); with it imported as a flat example, a 5 mm plate and a coaster come out flat too,
+    and the bundled objects keep their categories."""
+    phone = write_mesh(tmp_path / "meshes", "phone", trimesh.creation.box((0.147, 0.071, 0.0078)), None)
+    plate = write_mesh(tmp_path / "test", "plate", trimesh.creation.box((0.15, 0.10, 0.005)), {"mass": 0.1})
+    coaster = write_mesh(tmp_path / "test", "coaster", trimesh.creation.cylinder(0.05, 0.005, sections=64),
+                         {"mass": 0.02})
+    with TemplateStore.open(db_copy) as store:
+        before = load_classifier(store, 0, cache=False)
+        entry = {"kind": "example_object", "name": "phone", "category": "flat", "mesh": str(phone), "mass": 0.17}
+        (tmp_path / "phone.yaml").write_text(yaml.safe_dump(entry))
+        store.import_paths([tmp_path / "phone.yaml"])
+        after = load_classifier(store, 0, cache=False)
+    objs = {p.stem: assets.load_object(p) for p in (plate, coaster)}
+    assert {n: classify(o, before).category for n, o in objs.items()} == {"plate": "light_box", "coaster": "light_box"}
+    assert {n: classify(o, after).category for n, o in objs.items()} == {"plate": "flat", "coaster": "flat"}
+    assert {o.name: classify(o, after).category for o in bundled} == {o.name: classify(o, before).category
+                                                                      for o in bundled}
