@@ -1,7 +1,8 @@
 """The command line: parse, call the library, format.
 
 Every :class:`~pregrasp_cli.errors.PregraspError` becomes one line ``Error: ...`` on stderr and its
-exit code, and so does a usage error of click (exit 2); a traceback is shown only with ``--debug``. The commands live in the submodules, by topic.
+exit code, and so does a usage error of click (exit 2); a traceback is shown only with ``--debug``.
+The commands live in the submodules, by topic.
 """
 
 from __future__ import annotations

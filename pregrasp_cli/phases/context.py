@@ -121,7 +121,8 @@ def trial_hand(scene: Scene, *, scene_path: str | Path | None = None, hand: str 
         raise
 
 
-def check_hand_templates(store, scene: Scene, *, scene_path: str | Path | None = None, hand: str | None = None) -> None:
+def check_hand_templates(store, scene: Scene, *, scene_path: str | Path | None = None,
+                         hand: str | None = None) -> None:
     """InputError, before any trial of ``plan`` or ``bench``, when the template database holds no
     preshape for the hand the trials would plan with: every trial's adapt would find none."""
     spec = trial_hand(scene, scene_path=scene_path, hand=hand)

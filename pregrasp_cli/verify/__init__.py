@@ -220,7 +220,8 @@ def verify_plan(plan: Any, source: str = "plan", *, store=None, strict: bool = F
         if checks[-1].status == FAIL and "cannot check" in checks[-1].detail:
             ctx.extra.pop("T_slide_final", None)
         missed = slide_missed_f(plan)
-        checks.append(_skip("slide.in_region", missed) if missed else _run("slide.in_region", check_slide_region, ctx))
+        checks.append(_skip("slide.in_region", missed) if missed else
+                      _run("slide.in_region", check_slide_region, ctx))
     g = plan.get("grasp")
     why = section("grasp")
     if not why and not g.get("contacts"):
