@@ -237,9 +237,13 @@ def test_a_slide_that_reports_missing_f_is_not_failed_for_it(slide_plan):
     claimed["slide"]["in_final_region"] = True
     claimed["result"] = {"success": True, "reason": "reached F"}
     assert status(verify_plan(claimed, "claimed.json"))["slide.in_region"] == "fail"
+    flagged = copy.deepcopy(claimed)  # a plan that succeeded cannot opt out by flagging its slide
+    flagged["slide"]["in_final_region"] = False
+    assert status(verify_plan(flagged, "flagged.json"))["slide.in_region"] == "fail"
     # a plan of every phase claims F when it grasped after the slide, not when it stopped at it
     stopped = copy.deepcopy(claimed)
     stopped["phase"] = "plan"
+    stopped["result"] = {"success": False, "reason": "no stable grasp found"}
     assert status(verify_plan(stopped, "stopped.json"))["slide.in_region"] == "skipped"
     stopped["grasp"] = {"success": False, "reason": "slide did not reach F"}
     assert status(verify_plan(stopped, "stopped.json"))["slide.in_region"] == "skipped"

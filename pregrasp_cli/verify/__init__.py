@@ -239,12 +239,15 @@ def verify_plan(plan: Any, source: str = "plan", *, store=None, strict: bool = F
 
 
 def slide_missed_f(plan: dict) -> str:
-    """Why the plan does not claim that its slide left the object in F ("" when it does): a slide
-    plan whose result failed, or a later phase's plan without a grasp after the slide (the grasp
-    phase runs only on an object in F). The in-region check tests that claim; a plan that reports
+    """Why the plan does not claim that its slide left the object in F ("" when it does): a plan
+    that failed, and whose slide says it missed F or whose result is the slide's (a slide plan) or
+    that has no grasp after the slide (the grasp phase runs only on an object in F). A plan that
+    succeeded always claims F. The in-region check tests that claim; a plan that reports
     its slide's failure is not failed for it (its pushes are still replayed)."""
     s = plan["slide"]
     reason = str(s.get("reason") or "")[:160]
+    if (plan.get("result") or {}).get("success") is True:  # a plan that succeeded claims F, whatever its flags
+        return ""
     if s.get("in_final_region") is False:
         return f"the slide did not reach F ({reason})"
     if plan.get("phase") == "slide":
