@@ -251,6 +251,31 @@ def test_a_slide_that_reports_missing_f_is_not_failed_for_it(slide_plan):
     assert status(verify_plan(stopped, "stopped.json"))["slide.in_region"] == "fail"
 
 
+def test_a_plan_that_reports_success_needs_the_sections_it_rests_on(grasp_plan, slide_plan):
+    """Success is a claim verify checks: a successful plan without its grasp (or with an emptied one),
+    its trajectory or its slide fails, where a failed plan without them has those checks skipped."""
+    whole = copy.deepcopy(grasp_plan)
+    whole["phase"], whole["slide"] = "plan", copy.deepcopy(slide_plan["slide"])
+    whole["plan"] = {"mode": "pregrasp"}
+    whole["result"] = {"success": True, "reason": "grasp power_sphere (force closure, lift passed)"}
+    for drop, names in (("grasp", ["grasp.contacts_on_surface"]), ("trajectory", ["trajectory.limits",
+                        "trajectory.collision"]), ("slide", ["slide.replay", "slide.in_region"])):
+        bad = copy.deepcopy(whole)
+        bad.pop(drop)
+        report = verify_plan(bad, "bad.json")
+        assert [status(report)[n] for n in names] == ["fail"] * len(names), drop
+        assert "reports success but has no" in check(report, names[0])["detail"] and not report["passed"]
+        bad["result"] = {"success": False, "reason": "no stable grasp found"}
+        assert {status(verify_plan(bad, "failed.json"))[n] for n in names} == {"skipped"}, drop
+    emptied = copy.deepcopy(whole)
+    emptied["grasp"].update(contacts=[], success=False)
+    assert status(verify_plan(emptied, "emptied.json"))["grasp.contacts_on_surface"] == "fail"
+    direct = copy.deepcopy(whole)
+    direct.pop("slide")
+    direct["plan"] = {"mode": "direct"}
+    assert status(verify_plan(direct, "direct.json"))["slide.replay"] == "skipped"
+
+
 def test_an_overhang_shorter_than_the_plans_min_overhang_is_caught(slide_plan, env):
     from pregrasp_cli.geometry import pose_to_matrix, transform_points
     from pregrasp_cli.model import Pose

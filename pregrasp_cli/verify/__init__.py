@@ -40,7 +40,9 @@ the tolerance it was held to:
     must hold.
 
 A plan passes when no check fails (skipped checks are listed as skipped, not as passed; with
-``strict`` they fail the plan too). The package does no printing; the CLI writes the report.
+``strict`` they fail the plan too). A check is skipped only where the plan claims nothing it could
+test: a plan that reports success fails the checks of a section its success rests on and that it
+lacks (:func:`claimed_sections`). The package does no printing; the CLI writes the report.
 Layout: ``base`` (tolerances, :class:`Check`), ``replay`` (the trajectory, slide and grasp checks),
 this module (envelope, sections, the driver :func:`verify_plan` / :func:`verify_path`).
 """
@@ -194,9 +196,17 @@ def verify_plan(plan: Any, source: str = "plan", *, store=None, strict: bool = F
             return f"the plan has no {key} section"
         return no_trial
 
+    def unchecked(name: str, why: str) -> Check:
+        """A check that cannot run: failed when the plan's success rests on it, else skipped."""
+        needed = claimed_sections(plan)
+        key = name.split(".")[0]
+        if key in needed and not no_trial:
+            return _fail(name, f"the plan reports success but {why.removeprefix('the plan ')}")
+        return _skip(name, why)
+
     why = section("trajectory")
     if why:
-        checks += [_skip("trajectory.limits", why), _skip("trajectory.collision", why)]
+        checks += [unchecked("trajectory.limits", why), unchecked("trajectory.collision", why)]
     else:
         try:
             ctx.extra["segments"] = _segments(ctx)
@@ -212,7 +222,7 @@ def verify_plan(plan: Any, source: str = "plan", *, store=None, strict: bool = F
                 checks.append(_run("trajectory.collision", check_trajectory_collision, ctx, world))
     why = section("slide")
     if why:
-        checks += [_skip("slide.replay", why), _skip("slide.in_region", why)]
+        checks += [unchecked("slide.replay", why), unchecked("slide.in_region", why)]
     else:
         checks.append(_run("slide.replay", check_slide_replay, ctx))
         ctx.extra["replayed"] = checks[-1].status != SKIPPED and "T_slide_final" in ctx.extra \
@@ -227,15 +237,33 @@ def verify_plan(plan: Any, source: str = "plan", *, store=None, strict: bool = F
     if not why and not g.get("contacts"):
         why = f"the grasp section holds no grasp ({g.get('reason', 'no contacts')})"
         checks.append(_fail("grasp.contacts_on_surface", why) if g.get("success") else
-                      _skip("grasp.contacts_on_surface", why))
+                      unchecked("grasp.contacts_on_surface", why))
         checks += [_skip("grasp.epsilon", why), _skip("grasp.lift", why)]
     elif why:
-        checks += [_skip(n, why) for n in ("grasp.contacts_on_surface", "grasp.epsilon", "grasp.lift")]
+        checks += [unchecked("grasp.contacts_on_surface", why), _skip("grasp.epsilon", why),
+                   _skip("grasp.lift", why)]
     else:
         checks.append(_run("grasp.contacts_on_surface", check_grasp_contacts, ctx))
         checks.append(_run("grasp.epsilon", check_grasp_epsilon, ctx))
         checks.append(_run("grasp.lift", check_grasp_lift, ctx))
     return _report(source, plan, checks, strict, t0)
+
+
+def claimed_sections(plan: dict) -> set[str]:
+    """The sections a plan's reported success rests on (none for a failed plan): a slide plan's
+    slide; a grasp plan's grasp; a whole plan's grasp and trajectory, and its slide unless it is a
+    direct grasp."""
+    if (plan.get("result") or {}).get("success") is not True:
+        return set()
+    phase = plan.get("phase")
+    if phase == "slide":
+        return {"slide"}
+    if phase == "grasp":
+        return {"grasp"}
+    if phase == "plan":
+        direct = (plan.get("plan") or {}).get("mode", "pregrasp") != "pregrasp"
+        return {"grasp", "trajectory"} | (set() if direct else {"slide"})
+    return set()
 
 
 def slide_missed_f(plan: dict) -> str:
