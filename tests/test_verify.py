@@ -276,6 +276,19 @@ def test_a_plan_that_reports_success_needs_the_sections_it_rests_on(grasp_plan, 
     assert status(verify_plan(direct, "direct.json"))["slide.replay"] == "skipped"
 
 
+def test_a_grasp_away_from_where_the_slide_left_the_object_is_caught(grasp_plan, slide_plan):
+    """Nothing moves the object between the end of the slide and the grasp: a grasp recorded at
+    another pose than slide.object_pose_final fails, even when it is consistent in itself."""
+    joined = copy.deepcopy(grasp_plan)
+    joined["slide"] = copy.deepcopy(slide_plan["slide"])
+    joined["slide"]["object_pose_final"] = copy.deepcopy(grasp_plan["grasp"]["object_pose"])
+    c = check(verify_plan(joined, "joined.json"), "grasp.contacts_on_surface")
+    assert c["status"] == "pass" and c["value"]["from_slide_end"]["position"] == 0.0
+    joined["slide"]["object_pose_final"]["position"][1] += 0.002
+    c = check(verify_plan(joined, "moved.json"), "grasp.contacts_on_surface")
+    assert c["status"] == "fail" and "2.00 mm" in c["detail"] and "slide left the object" in c["detail"]
+
+
 def test_an_overhang_shorter_than_the_plans_min_overhang_is_caught(slide_plan, env):
     from pregrasp_cli.geometry import pose_to_matrix, transform_points
     from pregrasp_cli.model import Pose

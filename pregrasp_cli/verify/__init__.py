@@ -30,7 +30,9 @@ the tolerance it was held to:
 ``grasp.contacts_on_surface``
     every contact, taken into the object frame at ``grasp.object_pose``, within
     :data:`SURFACE_TOLERANCE` of the mesh surface (trimesh, ``geometry.project_to_surface``); and
-    every contact's link within :data:`LINK_TOLERANCE` of the object at ``grasp.joints``.
+    every contact's link within :data:`LINK_TOLERANCE` of the object at ``grasp.joints``; after a
+    slide, ``grasp.object_pose`` is where the slide left the object (``slide.object_pose_final``,
+    within :data:`CONTINUITY_TOLERANCE`).
 ``grasp.epsilon``
     ``quality.evaluate_grasp`` recomputed from the recorded contacts with the recorded metric mu;
     force closure must agree and epsilon (L1, and Linf when recorded) within 1e-6 + 0.1 %.

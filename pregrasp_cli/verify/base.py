@@ -21,6 +21,9 @@ SURFACE_TOLERANCE = constants.SURFACE_TOLERANCE  # m, contact to mesh surface (c
 SURFACE_TOLERANCE_CONCAVE = constants.SURFACE_TOLERANCE_DECOMPOSED  # m, for a convex decomposition
 LINK_TOLERANCE = 0.004  # m, contact link to object at the grasp joints
 OBJECT_TOLERANCE = 0.01  # m, penetration of the manipulated object allowed along the trajectory
+#: m and rad: the grasp's object pose against where the slide left the object (the phases copy it;
+#: a JSON round trip changes the last bits of a quaternion)
+CONTINUITY_TOLERANCE = 1e-6
 EPSILON_ABS, EPSILON_REL = 1e-6, 1e-3
 CHECKS = ("envelope", "sections", "trajectory.limits", "trajectory.collision", "slide.replay", "slide.in_region",
           "grasp.contacts_on_surface", "grasp.epsilon", "grasp.lift")

@@ -12,9 +12,9 @@ from pregrasp_cli.errors import PregraspError
 from pregrasp_cli.geometry import invert, pose_to_matrix, project_to_surface, tilt_angle, transform_points
 from pregrasp_cli.model import JointState, Pose
 from pregrasp_cli.verify.base import (
-    ANGLE_TOLERANCE, EPSILON_ABS, EPSILON_REL, FAIL, LIMIT_EPS, LINK_TOLERANCE, MAX_TILT, OBJECT_TOLERANCE, PASS,
-    POSITION_TOLERANCE, RESOLUTION, SURFACE_TOLERANCE, SURFACE_TOLERANCE_CONCAVE, Check, _Ctx, _fail, _pose,
-    _pose_error, _skip, _world,
+    ANGLE_TOLERANCE, CONTINUITY_TOLERANCE, EPSILON_ABS, EPSILON_REL, FAIL, LIMIT_EPS, LINK_TOLERANCE, MAX_TILT,
+    OBJECT_TOLERANCE, PASS, POSITION_TOLERANCE, RESOLUTION, SURFACE_TOLERANCE, SURFACE_TOLERANCE_CONCAVE, Check,
+    _Ctx, _fail, _pose, _pose_error, _skip, _world,
 )
 
 # -- trajectory -------------------------------------------------------------------------------
@@ -345,8 +345,15 @@ def check_grasp_contacts(ctx: _Ctx) -> Check:
     value = {"contacts": len(contacts), "max_surface_distance": float(np.max(dist)),
              "max_link_distance": float(max(link_d)),
              "max_normal_angle_deg": float(np.degrees(np.arccos(np.clip(cos, -1, 1))).max())}
+    slid = (ctx.plan.get("slide") or {}).get("object_pose_final")
+    if slid:  # the object is grasped where the slide left it: nothing moves it in between
+        d, a = _pose_error(T_obj, _pose(slid, "slide.object_pose_final", ctx.source))
+        value["from_slide_end"] = {"position": d, "angle_deg": math.degrees(a)}
+        if max(d, a) > CONTINUITY_TOLERANCE:
+            bad.insert(0, f"grasp.object_pose lies {d * 1000:.2f} mm and {math.degrees(a):.2f} deg from where "
+                          "the slide left the object (slide.object_pose_final)")
     return Check("grasp.contacts_on_surface", FAIL if bad else PASS, value,
-                 {"surface": tol, "link": LINK_TOLERANCE},
+                 {"surface": tol, "link": LINK_TOLERANCE, "from_slide_end": CONTINUITY_TOLERANCE},
                  "geometry.project_to_surface in the object frame; World.closest_points per link", "; ".join(bad[:4]))
 
 
