@@ -289,6 +289,22 @@ def test_a_grasp_away_from_where_the_slide_left_the_object_is_caught(grasp_plan,
     assert c["status"] == "fail" and "2.00 mm" in c["detail"] and "slide left the object" in c["detail"]
 
 
+def test_trajectory_segments_that_do_not_join_are_caught(grasp_plan):
+    """The arm's path is one path: a segment that ends 0.01 rad away from where the next one (or the
+    grasp) starts fails, though each segment is collision-free and inside the limits by itself."""
+    assert status(verify_plan(grasp_plan, "plan.json"))["trajectory.continuity"] == "pass"
+    bad = copy.deepcopy(grasp_plan)
+    bad["trajectory"]["segments"][1]["waypoints"][-1]["positions"][0] += 0.01
+    c = check(verify_plan(bad, "bad.json"), "trajectory.continuity")
+    assert c["status"] == "fail" and c["value"]["max_gap"] == pytest.approx(0.01)
+    assert "grasp.joints" in c["detail"] or "does not start where" in c["detail"]
+    homed = copy.deepcopy(grasp_plan)
+    first = homed["trajectory"]["segments"][0]["waypoints"][0]
+    homed["trajectory"]["home"] = {"names": first["names"], "positions": [x + 0.02 for x in first["positions"]]}
+    c = check(verify_plan(homed, "homed.json"), "trajectory.continuity")
+    assert c["status"] == "fail" and "trajectory.home" in c["detail"]
+
+
 def test_an_overhang_shorter_than_the_plans_min_overhang_is_caught(slide_plan, env):
     from pregrasp_cli.geometry import pose_to_matrix, transform_points
     from pregrasp_cli.model import Pose

@@ -10,8 +10,10 @@ the tolerance it was held to:
     environment section agreeing with the scene dict the Worlds are built from.
 ``sections``
     every phase section present parses as its ``pregrasp_cli.results`` record.
-``trajectory.limits`` / ``trajectory.collision``
-    every waypoint within the World's joint limits (1e-6 rad); consecutive waypoints interpolated
+``trajectory.limits`` / ``trajectory.continuity`` / ``trajectory.collision``
+    every waypoint within the World's joint limits (1e-6 rad); the segments one path (the first from
+    ``trajectory.home``, each from where the one before ends, the push segment through the slide's
+    waypoints, into and out of ``grasp.joints``; 1e-6 rad); consecutive waypoints interpolated
     linearly at <= :data:`RESOLUTION` rad (max-norm) and every configuration checked by
     ``World.collision_fn`` (robot vs table, floor, pedestal, itself: 2 mm penetration; vs the object:
     :data:`OBJECT_TOLERANCE`; see :func:`_object_rule` for where the object is per segment).
@@ -65,7 +67,7 @@ from pregrasp_cli.planio import PHASES, check_plan, load_json, scan_folder, sha2
 from pregrasp_cli.verify.base import CHECKS, FAIL, PASS, SKIPPED, Check, _Ctx, _fail, _skip, _world
 from pregrasp_cli.verify.replay import (
     check_grasp_contacts, check_grasp_epsilon, check_grasp_lift, check_slide_region, check_slide_replay,
-    check_trajectory_collision, check_trajectory_limits, _segments,
+    check_trajectory_collision, check_trajectory_continuity, check_trajectory_limits, _segments,
 )
 
 # -- envelope ---------------------------------------------------------------------------------
@@ -208,7 +210,7 @@ def verify_plan(plan: Any, source: str = "plan", *, store=None, strict: bool = F
 
     why = section("trajectory")
     if why:
-        checks += [unchecked("trajectory.limits", why), unchecked("trajectory.collision", why)]
+        checks += [unchecked(n, why) for n in ("trajectory.limits", "trajectory.continuity", "trajectory.collision")]
     else:
         try:
             ctx.extra["segments"] = _segments(ctx)
@@ -216,11 +218,12 @@ def verify_plan(plan: Any, source: str = "plan", *, store=None, strict: bool = F
         except (PregraspError, ValueError, TypeError, AttributeError) as exc:
             err = str(exc)
         if err:
-            checks += [_fail("trajectory.limits", f"cannot check: {err}"),
-                       _fail("trajectory.collision", f"cannot check: {err}")]
+            checks += [_fail(n, f"cannot check: {err}")
+                       for n in ("trajectory.limits", "trajectory.continuity", "trajectory.collision")]
         else:
             with _world(ctx) as world:
                 checks.append(_run("trajectory.limits", check_trajectory_limits, ctx, world))
+                checks.append(_run("trajectory.continuity", check_trajectory_continuity, ctx))
                 checks.append(_run("trajectory.collision", check_trajectory_collision, ctx, world))
     why = section("slide")
     if why:

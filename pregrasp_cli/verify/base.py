@@ -25,8 +25,8 @@ OBJECT_TOLERANCE = 0.01  # m, penetration of the manipulated object allowed alon
 #: a JSON round trip changes the last bits of a quaternion)
 CONTINUITY_TOLERANCE = 1e-6
 EPSILON_ABS, EPSILON_REL = 1e-6, 1e-3
-CHECKS = ("envelope", "sections", "trajectory.limits", "trajectory.collision", "slide.replay", "slide.in_region",
-          "grasp.contacts_on_surface", "grasp.epsilon", "grasp.lift")
+CHECKS = ("envelope", "sections", "trajectory.limits", "trajectory.continuity", "trajectory.collision", "slide.replay",
+          "slide.in_region", "grasp.contacts_on_surface", "grasp.epsilon", "grasp.lift")
 PASS, FAIL, SKIPPED = "pass", "fail", "skipped"
 
 

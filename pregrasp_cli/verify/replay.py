@@ -57,6 +57,50 @@ def check_trajectory_limits(ctx: _Ctx, world) -> Check:
                  "World.joint_limits per waypoint", detail)
 
 
+def _gap(names_a, q_a, names_b, q_b) -> float:
+    """Largest |difference| (rad) over the joints two configurations share."""
+    b = dict(zip(names_b, map(float, q_b)))
+    return max((abs(float(x) - b[n]) for n, x in zip(names_a, q_a) if n in b), default=0.0)
+
+
+def check_trajectory_continuity(ctx: _Ctx) -> Check:
+    """The segments join up into one path: the first starts at ``trajectory.home``, each starts where
+    the one before ends, the push segment ``slide`` runs through the slide's own waypoints, and the
+    path reaches ``grasp.joints`` (the segment into the grasp ends there, the lift starts there)."""
+    plan, src, segs = ctx.plan, ctx.source, ctx.extra["segments"]
+    gaps: list[tuple[float, str]] = []
+    home = plan["trajectory"].get("home")
+    if home and segs and len(segs[0][1]):
+        h = JointState.from_dict(home, file=src, where="trajectory.home")
+        gaps.append((_gap(h.names, h.positions, segs[0][2], segs[0][1][0]),
+                     f"{segs[0][0]} starts off trajectory.home"))
+    for (n1, q1, j1), (n2, q2, j2) in zip(segs, segs[1:]):
+        if len(q1) and len(q2):
+            gaps.append((_gap(j1, q1[-1], j2, q2[0]), f"{n2} does not start where {n1} ends"))
+    g = plan.get("grasp")
+    if isinstance(g, dict) and g.get("joints"):
+        gj = JointState.from_dict(g["joints"], file=src, where="grasp.joints")
+        for name, q, names in segs:
+            if name.endswith("->grasp") and len(q):
+                gaps.append((_gap(names, q[-1], gj.names, gj.positions), f"{name} does not end at grasp.joints"))
+            if name.startswith("grasp->") and len(q):
+                gaps.append((_gap(names, q[0], gj.names, gj.positions), f"{name} does not start at grasp.joints"))
+    pushed = (plan.get("slide") or {}).get("waypoints") or []
+    for name, q, names in segs:
+        if name == "slide" and pushed:
+            if len(q) != len(pushed):
+                gaps.append((float("inf"), f"segment slide has {len(q)} waypoints, the slide {len(pushed)}"))
+                continue
+            for k, w in enumerate(pushed):
+                wj = JointState.from_dict(w["joints"], file=src, where=f"slide.waypoints[{k}].joints")
+                gaps.append((_gap(names, q[k], wj.names, wj.positions), f"segment slide leaves the push at waypoint {k}"))
+    worst = max(gaps, default=(0.0, ""))
+    bad = worst[0] > LIMIT_EPS
+    return Check("trajectory.continuity", FAIL if bad else PASS, {"max_gap": worst[0], "joins": len(gaps)},
+                 LIMIT_EPS, "own comparison of the joints shared at each join",
+                 f"{worst[1]} ({worst[0]:.4g} rad)" if bad else "")
+
+
 def _object_rule(name: str, recorded: bool = False) -> str:
     """Where the object is during a segment: ``lift`` held by the palm; a push (``slide``,
     ``restart-slide-<i>``: checked by the physics replay) ignored; a segment that records its
