@@ -110,9 +110,10 @@ def grasp_plan(env):
         assert len(contacts) >= 2
         center = trial.obj.mesh.center_mass + np.asarray(pose.position)
         q = evaluate_grasp(contacts, mu=DEFAULT_MU, center=center, vertices=trial.obj.mesh.vertices + pose.position)
-        palm = w.link_pose(w.hand.palm_link)
-        palm[2, 3] += 0.12
-        ik = w.arm_ik(w.hand.palm_link, palm, seed=w.get_joints(w.arm_joint_names), max_tries=10, rng=0)
+        palm = w.link_pose(w.hand.palm_link)  # at the grasp joints: the grasp's hand_pose
+        above_palm = palm.copy()
+        above_palm[2, 3] += 0.12
+        ik = w.arm_ik(w.hand.palm_link, above_palm, seed=w.get_joints(w.arm_joint_names), max_tries=10, rng=0)
         assert ik.success, ik.reason
         above = JointState.from_map(dict(joints.as_map(), **ik.joints.as_map()))
         home = home_configuration(w)
@@ -385,6 +386,16 @@ def test_waypoint_in_the_table_is_caught(grasp_plan):
     assert c["status"] == "fail" and c["value"]["colliding"] > 0 and "home->pre-grasp" in c["detail"]
 
 
+def test_a_hand_pose_off_the_palm_at_the_grasp_joints_is_caught(grasp_plan):
+    """grasp.hand_pose is where a robot would send the palm: it must be the palm at grasp.joints."""
+    c = check(verify_plan(grasp_plan, "plan.json"), "grasp.contacts_on_surface")
+    assert c["status"] == "pass" and c["value"]["hand_pose_error"]["position"] < 1e-9
+    bad = copy.deepcopy(grasp_plan)
+    bad["grasp"]["hand_pose"]["position"][0] += 0.005
+    c = check(verify_plan(bad, "bad.json"), "grasp.contacts_on_surface")
+    assert c["status"] == "fail" and "grasp.hand_pose lies 5.00 mm" in c["detail"]
+
+
 def test_contact_off_the_surface_is_caught(grasp_plan):
     bad = copy.deepcopy(grasp_plan)
     c0 = bad["grasp"]["contacts"][0]
@@ -435,6 +446,29 @@ def test_cli_exit_codes_and_folder(grasp_plan, tmp_path, tmp_env, capsys):
     assert exc.value.code == 1 and folder["counts"] == {"plans": 2, "passed": 1, "failed": 1}
     assert "bad.json" in captured.err and "trajectory.limits" in captured.err
     assert verify_path(tmp_path / "good.json")["passed"]
+
+
+def test_a_strategy_plan_of_a_mesh_replays_from_its_file(tmp_path, tmp_env, capsys):
+    """`grasp --hand three-digit --strategy ... MESH --pose`: the plan names the hand it planned with
+    and where the object stood, and verify checks its contacts with that hand alone at the planned
+    palm pose (before, the plan named the scene's five-finger hand and no pose, and
+    verify failed it)."""
+    out = tmp_path / "strategy.json"
+    with pytest.raises(SystemExit) as exc:
+        main(["grasp", str(constants.BUNDLED_OBJECTS / "food_box.obj"), "--pose", "0.55,-0.2,0", "--hand",
+              "three-digit", "--strategy", "precision-proximal", "-o", str(out)])
+    capsys.readouterr()
+    plan = json.loads(out.read_text())
+    assert exc.value.code == 0 and plan["robot"]["hand"] == "three-digit"
+    assert plan["object"]["pose_initial"]["position"][:2] == [0.55, -0.2]
+    report = verify_path(out)
+    st = status(report)
+    assert report["passed"] and st["envelope"] == st["grasp.contacts_on_surface"] == st["grasp.epsilon"] == "pass"
+    assert st["grasp.lift"] == "skipped" and "kinematically" in check(report, "grasp.lift")["detail"]
+    assert check(report, "grasp.contacts_on_surface")["value"]["max_link_distance"] < 0.004
+    lifted = json.loads(out.read_text())
+    lifted["grasp"]["palm_pose"]["position"][2] += 0.02  # the hand 2 cm above where it was planned
+    assert status(verify_plan(lifted, "lifted.json"))["grasp.contacts_on_surface"] == "fail"
 
 
 def cli_slide_and_verify(tmp_path, capsys, name: str, pose_index: int) -> tuple[dict, dict]:

@@ -173,14 +173,15 @@ def _finish_grasp(out, output, summary: str) -> None:
         raise NoFeasiblePlan(out["result"]["reason"], file=None if output == "-" else output)
 
 
-def _mesh_grasp_plan(mesh_path, scene_path, seed):
-    """The trial and a fresh grasp plan for a mesh given on the command line (``--direct``, ``--strategy``)."""
+def _mesh_grasp_plan(mesh_path, scene_path, seed, hand=None):
+    """The trial and a fresh grasp plan for a mesh given on the command line (``--direct``, ``--strategy``
+    with its ``hand``)."""
     from pregrasp_cli import assets, constants
     from pregrasp_cli.phases.context import make_trial, new_trial_plan
 
     scene_file = scene_path or constants.DEFAULT_SCENE
     trial = make_trial(assets.load_object(mesh_path), assets.load_scene(scene_file), scene_path=scene_file,
-                       seed=seed or 0)
+                       seed=seed or 0, hand=hand)
     return trial, new_trial_plan(trial, "grasp")
 
 
@@ -226,8 +227,10 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
         if plan_path != "-" and assets.is_mesh_file(Path(plan_path)):
             if pose is None:
                 raise click.UsageError("--strategy on a mesh needs --pose x,y,yaw")
-            trial, plan = _mesh_grasp_plan(plan_path, scene_path, seed)
+            # the plan's robot is the strategy's hand, and the object starts at --pose: the plan replays
+            trial, plan = _mesh_grasp_plan(plan_path, scene_path, seed, hand=hand_name or "three-digit")
             object_pose = pose_on_table(trial.obj, trial.scene, pose)
+            plan["object"].update(pose_initial=object_pose.to_dict(), pose_index=None)
         else:
             plan = read_plan(plan_path, phases=("slide", "grasp", "plan"))
             trial = trial_from_plan(plan, source)

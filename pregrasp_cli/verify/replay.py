@@ -93,7 +93,8 @@ def check_trajectory_continuity(ctx: _Ctx) -> Check:
                 continue
             for k, w in enumerate(pushed):
                 wj = JointState.from_dict(w["joints"], file=src, where=f"slide.waypoints[{k}].joints")
-                gaps.append((_gap(names, q[k], wj.names, wj.positions), f"segment slide leaves the push at waypoint {k}"))
+                gaps.append((_gap(names, q[k], wj.names, wj.positions),
+                             f"segment slide leaves the push at waypoint {k}"))
     worst = max(gaps, default=(0.0, ""))
     bad = worst[0] > LIMIT_EPS
     return Check("trajectory.continuity", FAIL if bad else PASS, {"max_gap": worst[0], "joins": len(gaps)},
@@ -363,6 +364,35 @@ def _grasp_inputs(ctx: _Ctx):
     return contacts, T_obj, joints
 
 
+def _grasp_world(ctx: _Ctx):
+    """The World of the grasp checks: the plan's, or for a strategy grasp planned with another hand
+    than the plan's robot (``grasp.hand``, after a slide by the five-finger hand) one with that hand."""
+    from pregrasp_cli.phases.context import cached_hand, cached_robot_urdf
+    from pregrasp_cli.sim import World
+
+    name = ctx.plan["grasp"].get("hand")
+    if ctx.plan["grasp"].get("mode") != "strategy" or not name or name == ctx.trial.hand.name:
+        return _world(ctx)
+    spec = cached_hand(name)
+    return World(ctx.trial.scene, spec, robot_urdf=cached_robot_urdf(spec, ctx.trial.scene.robot.arm))
+
+
+def _strategy_link_distances(ctx: _Ctx, world, body: int, contacts) -> list[float]:
+    """Each contact's link distance (m) to the object, the hand alone at ``grasp.palm_pose`` with its
+    digits at ``grasp.contact_joints``."""
+    from pregrasp_cli.sim.free_hand import FreeHand
+
+    g, src = ctx.plan["grasp"], ctx.source
+    q = JointState.from_dict(g["contact_joints"], file=src, where="grasp.contact_joints")
+    hand = FreeHand(world, _pose(g["palm_pose"], "grasp.palm_pose", src), q.as_map(), max_force=1.0)
+    out = []
+    for c in contacts:
+        rows = world._p.getClosestPoints(hand.body, body, 0.05, linkIndexA=hand.links[c.link]) \
+            if c.link in hand.links else []
+        out.append(min((r[8] for r in rows), default=float("inf")))
+    return out
+
+
 def check_grasp_contacts(ctx: _Ctx) -> Check:
     """Contacts on the mesh surface (object frame, trimesh) and each contact's link at the object."""
     contacts, T_obj, joints = _grasp_inputs(ctx)
@@ -373,14 +403,21 @@ def check_grasp_contacts(ctx: _Ctx) -> Check:
     _, normals, dist = project_to_surface(obj.mesh, pts)
     n_obj = np.array([c.normal for c in contacts]) @ T_obj[:3, :3]  # recorded normals in the object frame
     cos = np.einsum("ij,ij->i", normals, n_obj) / np.maximum(np.linalg.norm(n_obj, axis=1), 1e-12)
-    with _world(ctx) as world:
+    g = ctx.plan["grasp"]
+    strategy = g.get("mode") == "strategy"
+    with _grasp_world(ctx) as world:
         body = world.add_object(obj.mesh, obj.spec.mass, T_obj, name=obj.name, visual=False)
         convex = world.objects[body].collision == "convex"
-        world.set_joints(joints, couple=False)
-        link_d = []
-        for c in contacts:
-            rows = world.closest_points(world.robot, body, 0.05, link_a=c.link) if c.link in world.link_index else []
-            link_d.append(min((r.distance for r in rows), default=float("inf")))
+        if strategy:  # a hand alone at the planned palm pose, digits at contact (no arm: B3 plans the hand)
+            link_d, T_palm = _strategy_link_distances(ctx, world, body, contacts), None
+        else:
+            world.set_joints(joints, couple=False)
+            T_palm = world.link_pose(world.hand.palm_link)
+            link_d = []
+            for c in contacts:
+                rows = world.closest_points(world.robot, body, 0.05, link_a=c.link) \
+                    if c.link in world.link_index else []
+                link_d.append(min((r.distance for r in rows), default=float("inf")))
     tol = SURFACE_TOLERANCE if convex else SURFACE_TOLERANCE_CONCAVE
     bad = [f"contact {k} ({c.link}) {dist[k] * 1000:.1f} mm off the surface" for k, c in enumerate(contacts)
            if dist[k] > tol]
@@ -389,6 +426,13 @@ def check_grasp_contacts(ctx: _Ctx) -> Check:
     value = {"contacts": len(contacts), "max_surface_distance": float(np.max(dist)),
              "max_link_distance": float(max(link_d)),
              "max_normal_angle_deg": float(np.degrees(np.arccos(np.clip(cos, -1, 1))).max())}
+    recorded = g.get("hand_pose")
+    if recorded and T_palm is not None:  # the pose a robot is sent to is the palm's at the recorded joints
+        d, a = _pose_error(T_palm, _pose(recorded, "grasp.hand_pose", ctx.source))
+        value["hand_pose_error"] = {"position": d, "angle_deg": math.degrees(a)}
+        if max(d, a) > CONTINUITY_TOLERANCE:
+            bad.insert(0, f"grasp.hand_pose lies {d * 1000:.2f} mm and {math.degrees(a):.2f} deg from the palm "
+                          "at grasp.joints")
     slid = (ctx.plan.get("slide") or {}).get("object_pose_final")
     if slid:  # the object is grasped where the slide left it: nothing moves it in between
         d, a = _pose_error(T_obj, _pose(slid, "slide.object_pose_final", ctx.source))
@@ -433,6 +477,8 @@ def check_grasp_lift(ctx: _Ctx) -> Check:
     from pregrasp_cli.phases.grasp_lift import FINGER_TORQUE, MAX_DISPLACEMENT, MAX_ROTATION, lift_test
 
     g = ctx.plan["grasp"]
+    if g.get("mode") == "strategy":
+        return _skip("grasp.lift", "a strategy grasp is planned kinematically (method.md B3): no lift test to replay")
     if ctx.store is None:
         return _skip("grasp.lift", "no template database to read the grasp type from")
     try:
