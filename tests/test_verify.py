@@ -215,6 +215,18 @@ def test_teleported_object_pose_is_caught(slide_plan):
     assert c["status"] == "fail" and c["value"]["path_position_error"] > 0.02 and f"waypoint {k}" in c["detail"]
 
 
+def test_slide_joints_that_do_not_put_the_palm_on_its_commanded_path_are_caught(slide_plan):
+    """The replay follows the commanded palm poses; the arm joints recorded with them are what a robot
+    runs, so they must put the palm there (within the replay's 1 cm / 5 deg)."""
+    c = check(verify_plan(slide_plan, "plan.json"), "slide.replay")
+    assert c["status"] == "pass"
+    bad = copy.deepcopy(slide_plan)
+    k = len(bad["slide"]["waypoints"]) // 2
+    bad["slide"]["waypoints"][k]["joints"]["positions"][0] += 0.05  # the arm's base joint turned 3 deg
+    c = check(verify_plan(bad, "bad.json"), "slide.replay")
+    assert c["status"] == "fail" and f"waypoint {k}: the recorded joints put the palm" in c["detail"]
+
+
 def test_slide_outside_f_is_caught(slide_plan):
     bad = copy.deepcopy(slide_plan)
     bad["slide"]["final_region"] = [[0.0, 0.5], [0.1, 0.5], [0.1, 0.6], [0.0, 0.6]]

@@ -22,7 +22,8 @@ the tolerance it was held to:
     physics on a fresh World (``slide_physics.push``, the mechanism the slide phase records); the
     replayed object poses at every waypoint and at the end must lie within 1 cm and 5 deg of the
     recorded ones (with the same pybullet build the replay is the slide's push bit for bit: the
-    slide commands the poses as recorded, each push on a reset client); the replayed final pose
+    slide commands the poses as recorded, each push on a reset client), and each waypoint's arm
+    joints must put the palm within those tolerances of its commanded pose; the replayed final pose
     (own code) must have its mesh centroid inside F, stand upright within 10 deg and meet F's
     overhang bound, and a recorded final pose claimed in F must lie ``slide.in_region_margin`` inside it.
     The in-region check is skipped for a plan that reports that its slide missed F

@@ -234,6 +234,31 @@ def _replay_restarts(ctx: _Ctx) -> tuple[np.ndarray | None, list[str], float, fl
     return T, bad, worst_d, worst_a
 
 
+def _arm_off_the_push(ctx: _Ctx, wps: list) -> list[str]:
+    """The push is replayed along the commanded palm poses; the arm joints recorded beside them must
+    put the palm there within the replay's own tolerances (:data:`POSITION_TOLERANCE`,
+    :data:`ANGLE_TOLERANCE`), or a robot sent the joints would push elsewhere than the replay. (The
+    slide's IK accepts 5 mm / 3 deg; Table 2's cd 14 has one corrected waypoint 5.3 mm off.)"""
+    src = ctx.source
+    worst = (0.0, 0.0, -1)
+    with _world(ctx) as world:
+        for k, w in enumerate(wps):
+            if "hand_pose_commanded" not in w or "joints" not in w:
+                continue
+            world.set_joints(JointState.from_dict(w["joints"], file=src, where=f"slide.waypoints[{k}].joints"),
+                             couple=False)
+            d, a = _pose_error(world.link_pose(world.hand.palm_link),
+                               _pose(w["hand_pose_commanded"], f"slide.waypoints[{k}].hand_pose_commanded", src))
+            if max(d / POSITION_TOLERANCE, a / ANGLE_TOLERANCE) > max(worst[0] / POSITION_TOLERANCE,
+                                                                      worst[1] / ANGLE_TOLERANCE):
+                worst = (d, a, k)
+    d, a, k = worst
+    if d <= POSITION_TOLERANCE and a <= ANGLE_TOLERANCE:
+        return []
+    return [f"waypoint {k}: the recorded joints put the palm {d * 1000:.1f} mm / {math.degrees(a):.1f} deg "
+            "from its commanded pose"]
+
+
 def check_slide_replay(ctx: _Ctx) -> Check:
     """Replay the recorded push on a fresh World; compare object poses along the way and at the end.
 
@@ -264,6 +289,7 @@ def check_slide_replay(ctx: _Ctx) -> Check:
                      math.degrees(a), **restarted}, tol, "no push (already in F): final pose == initial pose",
                      "; ".join(bad))
     sim, errs = _replay_push(ctx, s, T0, "slide")
+    bad += _arm_off_the_push(ctx, wps)
     path_d = max(e[0] for e in errs)
     path_a = max(e[1] for e in errs)
     d, a = _pose_error(sim["T_final"], T_final_rec)
