@@ -18,7 +18,7 @@ import trimesh
 from pregrasp_cli import assets, constants
 from pregrasp_cli.cli import main
 from pregrasp_cli.geometry import make_transform, matrix_to_pose
-from pregrasp_cli.model import FinalRegion, Manipulation, ManipulationConstraints
+from pregrasp_cli.model import FinalRegion, Manipulation, ManipulationConstraints, Scene
 from pregrasp_cli.phases.context import envelope_sections, make_trial, open_world
 from pregrasp_cli.planio import new_plan, write_plan
 from pregrasp_cli.verify import verify_path, verify_plan
@@ -406,6 +406,21 @@ def test_a_hand_pose_off_the_palm_at_the_grasp_joints_is_caught(grasp_plan):
     bad["grasp"]["hand_pose"]["position"][0] += 0.005
     c = check(verify_plan(bad, "bad.json"), "grasp.contacts_on_surface")
     assert c["status"] == "fail" and "grasp.hand_pose lies 5.00 mm" in c["detail"]
+
+
+def test_a_metric_friction_above_the_physics_is_caught(grasp_plan):
+    """Epsilon may not be computed with more friction than the lift's physics has."""
+    from pregrasp_cli.phases.grasp import metric_mu
+
+    assert status(verify_plan(grasp_plan, "plan.json"))["grasp.epsilon"] == "pass"
+    slippery = copy.deepcopy(grasp_plan)
+    for where in (slippery["scene"], slippery["environment"]):  # still above the table's, or no push works
+        where["friction"].update(hand_object=0.4, object_table=0.2)
+    c = check(verify_plan(slippery, "slippery.json"), "grasp.epsilon")
+    assert c["status"] == "fail" and "metric_mu 0.5 exceeds" in c["detail"]
+    trial = make_trial(assets.load_object(grasp_plan["object"]["mesh"], mass=0.5),
+                       Scene.from_dict(slippery["scene"]))
+    assert metric_mu(trial) == 0.4 and metric_mu(make_trial(trial.obj, Scene.from_dict(grasp_plan["scene"]))) == 0.5
 
 
 def test_contact_off_the_surface_is_caught(grasp_plan):

@@ -91,6 +91,18 @@ def _quality_dict(q) -> dict[str, Any]:
             "reason": q.reason}
 
 
+def contact_friction(scene_hand_object: float, object_friction: float | None) -> float:
+    """The hand-object friction coefficient the physics applies: pybullet multiplies the two bodies'
+    coefficients, the hand's (the scene's pair value) and the object's own (default 1.0)."""
+    return float(scene_hand_object) * (1.0 if object_friction is None else float(object_friction))
+
+
+def metric_mu(trial: Trial, mu: float = DEFAULT_MU) -> float:
+    """The friction of the quality metric: ``mu`` (method.md Part C 9: 0.5), never more than the
+    friction the lift's physics has (a scene with slippery fingers)."""
+    return min(float(mu), contact_friction(trial.scene.friction.hand_object, trial.obj.spec.friction))
+
+
 def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], *, seed: int = 0,
                mu: float = DEFAULT_MU, finger_torques: tuple[float, ...] | None = None,
                max_level: int = MAX_LEVEL, time_cap: float | None = None) -> dict[str, Any]:
@@ -104,6 +116,7 @@ def plan_types(world, trial: Trial, object_pose: Pose, grasps: list[GraspType], 
     with, in order (default: :func:`~pregrasp_cli.phases.grasp_lift.grip_torques` of the object's mass).
     """
     obj = trial.obj
+    mu = metric_mu(trial, mu)
     finger_torques = grip_torques(obj.spec.mass) if finger_torques is None else tuple(finger_torques)
     tried: list[dict[str, Any]] = []
     live: list[tuple[GraspType, dict[str, Any], dict[str, int]]] = []

@@ -479,6 +479,12 @@ def check_grasp_epsilon(ctx: _Ctx) -> Check:
     contacts, T_obj, _ = _grasp_inputs(ctx)
     eps = g.get("epsilon") or {}
     mu = float((g.get("friction") or {}).get("metric_mu", DEFAULT_MU))
+    from pregrasp_cli.phases.grasp import contact_friction
+
+    physical = contact_friction(ctx.trial.scene.friction.hand_object, ctx.trial.obj.spec.friction)
+    if mu > physical + 1e-12:
+        return _fail("grasp.epsilon", f"grasp.friction.metric_mu {mu:g} exceeds the friction the physics has "
+                                      f"({physical:g}: the scene's hand_object times object.friction)")
     mesh = ctx.trial.obj.mesh
     center = transform_points(T_obj, np.asarray(mesh.center_mass)[None])[0]
     want_linf = eps.get("linf") is not None
