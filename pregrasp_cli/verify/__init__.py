@@ -201,11 +201,11 @@ def verify_plan(plan: Any, source: str = "plan", *, store=None, strict: bool = F
             return f"the plan has no {key} section"
         return no_trial
 
+    needed = claimed_sections(plan)
+
     def unchecked(name: str, why: str) -> Check:
         """A check that cannot run: failed when the plan's success rests on it, else skipped."""
-        needed = claimed_sections(plan)
-        key = name.split(".")[0]
-        if key in needed and not no_trial:
+        if name.split(".")[0] in needed and not no_trial:
             return _fail(name, f"the plan reports success but {why.removeprefix('the plan ')}")
         return _skip(name, why)
 

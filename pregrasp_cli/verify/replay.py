@@ -411,12 +411,12 @@ def _strategy_link_distances(ctx: _Ctx, world, body: int, contacts) -> list[floa
     g, src = ctx.plan["grasp"], ctx.source
     q = JointState.from_dict(g["contact_joints"], file=src, where="grasp.contact_joints")
     hand = FreeHand(world, _pose(g["palm_pose"], "grasp.palm_pose", src), q.as_map(), max_force=1.0)
-    out = []
-    for c in contacts:
-        rows = world._p.getClosestPoints(hand.body, body, 0.05, linkIndexA=hand.links[c.link]) \
-            if c.link in hand.links else []
-        out.append(min((r[8] for r in rows), default=float("inf")))
-    return out
+    names = {i: n for n, i in hand.links.items()}
+    best: dict[str, float] = {}
+    for r in world._p.getClosestPoints(hand.body, body, 0.05):  # one query for the whole hand
+        n = names.get(r[3], "?")
+        best[n] = min(best.get(n, float("inf")), float(r[8]))
+    return [best.get(c.link, float("inf")) for c in contacts]
 
 
 def check_grasp_contacts(ctx: _Ctx) -> Check:
