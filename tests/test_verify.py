@@ -14,6 +14,7 @@ import json
 import numpy as np
 import pytest
 import trimesh
+import yaml
 
 from pregrasp_cli import assets, constants
 from pregrasp_cli.cli import main
@@ -496,6 +497,22 @@ def test_a_strategy_plan_of_a_mesh_replays_from_its_file(tmp_path, tmp_env, caps
     lifted = json.loads(out.read_text())
     lifted["grasp"]["palm_pose"]["position"][2] += 0.02  # the hand 2 cm above where it was planned
     assert status(verify_plan(lifted, "lifted.json"))["grasp.contacts_on_surface"] == "fail"
+
+
+def test_a_strategy_grasp_on_slippery_fingers_is_rated_with_their_friction(tmp_path, tmp_env, capsys):
+    """The strategy planner rates its grasp with the metric friction the context planner would use
+    (capped at the physics' 0.4 here), records it, and verify accepts it."""
+    scene = yaml.safe_load(constants.DEFAULT_SCENE.read_text())
+    scene["friction"].update(hand_object=0.4, object_table=0.2)
+    scene_file = tmp_path / "slippery.yaml"
+    scene_file.write_text(yaml.safe_dump(scene))
+    out = tmp_path / "strategy.json"
+    with pytest.raises(SystemExit) as exc:
+        main(["grasp", str(constants.BUNDLED_OBJECTS / "food_box.obj"), "--pose", "0.55,-0.2,0", "--hand",
+              "three-digit", "--strategy", "precision-proximal", "--scene", str(scene_file), "-o", str(out)])
+    capsys.readouterr()
+    assert exc.value.code == 0 and json.loads(out.read_text())["grasp"]["friction"] == {"metric_mu": 0.4}
+    assert status(verify_path(out))["grasp.epsilon"] == "pass"
 
 
 def cli_slide_and_verify(tmp_path, capsys, name: str, pose_index: int) -> tuple[dict, dict]:

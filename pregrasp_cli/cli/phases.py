@@ -219,7 +219,7 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
     if strategy is not None:
         from pregrasp_cli import hands
         from pregrasp_cli.model import Pose
-        from pregrasp_cli.phases.grasp import strategy_plan
+        from pregrasp_cli.phases.grasp import metric_mu, strategy_plan
 
         if direct:
             raise click.UsageError("--strategy and --direct exclude each other")
@@ -236,7 +236,8 @@ def grasp_command(plan_path, direct, pose, time_cap, seed, scene_path, db_path, 
             trial = trial_from_plan(plan, source)
             object_pose = Pose.from_dict((plan.get("slide") or {}).get("object_pose_final"), file=source,
                                          where="slide.object_pose_final")
-        out = strategy_plan(plan, trial.obj, object_pose, spec, strategy, table_height=trial.scene.table.height)
+        out = strategy_plan(plan, trial.obj, object_pose, spec, strategy, table_height=trial.scene.table.height,
+                            mu=metric_mu(trial))
         _finish_grasp(out, output, f"grasp (strategy {strategy}, {spec.name}): {out['grasp']['reason']}")
         return
     if not direct:

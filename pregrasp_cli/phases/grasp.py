@@ -368,7 +368,8 @@ def strategy_section(obj, object_pose: Pose, hand, strategy: str, *, table_heigh
     t0 = time.perf_counter()
     planned = plan_strategy(obj.mesh, T, hand, strategy, table_height=table_height)
     section: dict[str, Any] = {"mode": "strategy", "strategy": strategy, "hand": hand.name,
-                               "object_pose": object_pose.to_dict(), **planned.to_dict()}
+                               "object_pose": object_pose.to_dict(), **planned.to_dict(),
+                               "friction": {"metric_mu": float(mu)}}
     section["expansion"] = planned.expansion
     if planned.success and planned.contacts:
         vertices = obj.mesh.vertices @ T[:3, :3].T + T[:3, 3]
@@ -387,8 +388,9 @@ def strategy_section(obj, object_pose: Pose, hand, strategy: str, *, table_heigh
 
 
 def strategy_plan(plan: dict[str, Any], obj, object_pose: Pose, hand, strategy: str, *,
-                  table_height: float) -> dict[str, Any]:
-    """Any plan -> a grasp plan whose section is :func:`strategy_section`."""
+                  table_height: float, mu: float = DEFAULT_MU) -> dict[str, Any]:
+    """Any plan -> a grasp plan whose section is :func:`strategy_section` (``mu``: its metric
+    friction, :func:`metric_mu` of the trial as for the context grasps)."""
     t0 = time.perf_counter()
-    section = strategy_section(obj, object_pose, hand, strategy, table_height=table_height)
+    section = strategy_section(obj, object_pose, hand, strategy, table_height=table_height, mu=mu)
     return finish_grasp_plan(plan, section, time.perf_counter() - t0)
